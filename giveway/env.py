@@ -1,0 +1,465 @@
+"""The give-way task as a batched multi-agent TorchRL environment.
+
+`sim/` is the physical world; this module adds what makes it a task: specs and keys, the
+SPEC's reward and termination rules, episode draws, noise and resets. Keys follow TorchRL's
+multi-agent convention: per-robot entries live in the ``"agents"`` group of shape
+``[num_envs, num_robots]``; ``"info"`` entries (root and per robot) are privileged ground
+truth for the prior, the baselines and the metrics, never read by the learned actor.
+
+Per-slot episode parameters (gap width, gap offset, noise rates) live in a shared-memory
+TensorDict, `slot_params`: writing into it, from this process or from the process that owns
+a collector whose workers hold the env, takes effect at each slot's next reset. That is how
+the curricula change the gap while a collector runs.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import torch
+from tensordict import TensorDict, TensorDictBase
+from torchrl.data import Bounded, Composite, Unbounded
+from torchrl.envs import EnvBase
+
+from giveway.config import EnvConfig, RewardConfig, replace, structured
+from giveway.sim.episode import separation_bounds
+from giveway.sim.episode import sample_episode as draw_episode
+from giveway.sim.geometry import LAYOUTS, Scene, footprint_corners
+from giveway.sim.noise import corrupt_maps
+from giveway.sim.occupancy import OccupancyMapper
+from giveway.sim.render import render_scene
+from giveway.sim.world import BatchedWorld
+
+V_MAX = 0.75  # m/s
+W_MAX = 0.75  # rad/s
+MAP_SIZE = 80
+MAP_RESOLUTION = 0.1
+STATE_DIM = 6  # [angular velocity, linear velocity, roll, pitch, goal x, goal y]
+
+
+def make_slot_params(num_envs: int, cfg: EnvConfig) -> TensorDict:
+    """Per-slot episode parameters in shared memory, initialised from `cfg`."""
+    params = TensorDict(
+        {
+            "gap_width": torch.full((num_envs,), cfg.gap_width, dtype=torch.float64),
+            "gap_offset": torch.full((num_envs,), cfg.gap_offset, dtype=torch.float64),
+            "dropout": torch.full((num_envs,), cfg.noise.dropout, dtype=torch.float64),
+            "false_positive": torch.full(
+                (num_envs,), cfg.noise.false_positive, dtype=torch.float64
+            ),
+        },
+        batch_size=[num_envs],
+    )
+    return params.share_memory_()
+
+
+class GiveWayEnv(EnvBase):
+    """`num_envs` independent give-way worlds stepped together (see the module docstring).
+
+    Construct with keywords (``GiveWayEnv(num_envs=4, num_robots=2, gap_width=0.85,
+    seed=0)``), from a config (``config=EnvConfig(...)`` or a Hydra ``cfg.env`` node), or
+    both: keywords override the config's fields.
+    """
+
+    batch_locked = True
+
+    def __init__(
+        self,
+        num_envs: int | None = None,
+        num_robots: int | None = None,
+        gap_width: float | None = None,
+        seed: int = 0,
+        *,
+        config: EnvConfig | dict | Any | None = None,
+        reward: RewardConfig | dict | Any | None = None,
+        slot_params: TensorDictBase | None = None,
+        device: str | torch.device = "cpu",
+        **overrides: Any,
+    ) -> None:
+        cfg = structured(EnvConfig, config, "env")
+        for name, val in (("num_envs", num_envs), ("num_robots", num_robots),
+                          ("gap_width", gap_width)):
+            if val is not None:
+                overrides[name] = val
+        cfg = replace(cfg, **overrides) if overrides else cfg
+        self.cfg = cfg
+        self.reward_cfg = structured(RewardConfig, reward, "reward")
+        self._validate(cfg)
+        n, r = cfg.num_envs, cfg.num_robots
+        super().__init__(device=device, batch_size=torch.Size([n]))
+        self.num_envs, self.num_robots = n, r
+        self.dt = 1.0 / cfg.control_hz
+        self.max_steps = int(round(cfg.episode_seconds * cfg.control_hz))
+        if slot_params is None:
+            slot_params = make_slot_params(n, cfg)
+        elif tuple(slot_params.batch_size) != (n,):
+            raise ValueError(f"slot_params batch size {list(slot_params.batch_size)} != [{n}]")
+        self.slot_params = slot_params
+
+        self.x_min = -(cfg.start_distance + cfg.corridor_margin)
+        self.x_max = cfg.goal_distance + cfg.corridor_margin
+        half = cfg.corridor_width / 2 + 0.3
+        self.world = BatchedWorld(n, r, self.dt, cfg.physics_substeps, cfg.friction)
+        self.mapper = OccupancyMapper(
+            n, (self.x_min - 0.3, self.x_max + 0.3, -half, half), MAP_SIZE, MAP_RESOLUTION
+        )
+        self.scenes: list[Scene | None] = [None] * n
+        self._alloc_state()
+        self._make_specs()
+        self.set_seed(seed)
+
+    # --- construction --------------------------------------------------------------------
+    @classmethod
+    def from_config(cls, env_cfg: Any, reward_cfg: Any = None, **kwargs: Any) -> GiveWayEnv:
+        """Build from Hydra's ``cfg.env`` (and ``cfg.reward``)."""
+        return cls(config=env_cfg, reward=reward_cfg, **kwargs)
+
+    @staticmethod
+    def _validate(cfg: EnvConfig) -> None:
+        if cfg.layout not in LAYOUTS:
+            raise ValueError(f"env.layout: unknown layout {cfg.layout!r}; known: {list(LAYOUTS)}")
+        if cfg.num_envs < 1:
+            raise ValueError(f"env.num_envs must be >= 1, got {cfg.num_envs}")
+        if cfg.num_robots < 1:
+            raise ValueError(f"env.num_robots must be >= 1, got {cfg.num_robots}")
+        if cfg.control_hz <= 0 or cfg.episode_seconds <= 0:
+            raise ValueError("env.control_hz and env.episode_seconds must be > 0")
+        if cfg.corridor_width <= 1.0:
+            raise ValueError(f"corridor width {cfg.corridor_width} m is narrower than a robot")
+        n = cfg.noise
+        for name in ("dropout", "false_positive"):
+            val = getattr(n, name)
+            if not 0.0 <= val <= 1.0:
+                raise ValueError(f"env.noise.{name} must be in [0, 1], got {val}")
+        if len(n.action_scale) != 2 or not 0 < n.action_scale[0] <= n.action_scale[1]:
+            raise ValueError(f"env.noise.action_scale must be [low, high] > 0, got "
+                             f"{list(n.action_scale)}")
+        if len(n.pose_std) != 2 or min(n.pose_std) < 0:
+            raise ValueError(f"env.noise.pose_std must be [metres, radians] >= 0, got "
+                             f"{list(n.pose_std)}")
+        if n.latency_steps < 0:
+            raise ValueError(f"env.noise.latency_steps must be >= 0, got {n.latency_steps}")
+        if len(cfg.start_separation) != 2:
+            raise ValueError("env.start_separation must be [low, high]")
+        separation_bounds(tuple(cfg.start_separation), cfg.corridor_width, cfg.num_robots,
+                          cfg.heading_noise)
+        Scene(cfg.layout, cfg.corridor_width, cfg.gap_width, cfg.gap_offset, cfg.wall_thickness,
+              -1.0, 1.0)  # checks the gap against the corridor
+
+    def _alloc_state(self) -> None:
+        n, r = self.num_envs, self.num_robots
+        self.goal = np.zeros((n, r, 2))
+        self.prev_pose = np.zeros((n, r, 3))
+        self.velocity = np.zeros((n, r, 2))  # measured (v, w)
+        self.reached = np.zeros((n, r), dtype=bool)
+        self.touching = np.zeros((n, r), dtype=bool)
+        self.contacted = np.zeros((n, r), dtype=bool)
+        self.time_to_goal = np.full((n, r), np.nan)
+        self.robot_collision = np.zeros(n, dtype=bool)
+        self.steps = np.zeros(n, dtype=np.int64)
+        self.action_scale = np.ones((n, r))
+        self.dropout = np.zeros(n)
+        self.false_positive = np.zeros(n)
+        self.obs_state = np.zeros((n, r, STATE_DIM), dtype=np.float32)
+        self.obs_map = np.zeros((n, r, MAP_SIZE, MAP_SIZE), dtype=np.uint8)
+        self._map_history: list[np.ndarray] = []
+
+    def _make_specs(self) -> None:
+        n, r = self.num_envs, self.num_robots
+        ar = (n, r)
+        lim = torch.tensor([V_MAX, W_MAX])
+        agent_info = Composite(
+            pose=Unbounded((*ar, 3)),  # x, y, yaw in the world's frame (gap at x = 0)
+            velocity=Unbounded((*ar, 2)),  # measured v, w
+            goal=Unbounded((*ar, 2)),
+            reached_goal=Unbounded((*ar, 1), dtype=torch.bool),
+            obstacle_contact=Unbounded((*ar, 1), dtype=torch.bool),  # this step
+            obstacle_contacted=Unbounded((*ar, 1), dtype=torch.bool),  # this episode
+            time_to_goal=Unbounded((*ar, 1)),  # NaN until reached
+            shape=ar,
+        )
+        info = Composite(
+            gap_width=Unbounded((n, 1)),
+            gap_offset=Unbounded((n, 1)),
+            corridor_width=Unbounded((n, 1)),
+            time=Unbounded((n, 1)),
+            robot_collision=Unbounded((n, 1), dtype=torch.bool),
+            obstacle_contact=Unbounded((n, 1), dtype=torch.bool),
+            success=Unbounded((n, 1), dtype=torch.bool),
+            shape=(n,),
+        )
+        self.observation_spec = Composite(
+            agents=Composite(
+                observation=Composite(
+                    state=Unbounded((*ar, STATE_DIM)),
+                    occupancy=Bounded(0, 1, (*ar, MAP_SIZE, MAP_SIZE), dtype=torch.uint8),
+                    shape=ar,
+                ),
+                info=agent_info,
+                shape=ar,
+            ),
+            info=info,
+            shape=(n,),
+        )
+        self.action_spec = Composite(
+            agents=Composite(
+                action=Bounded(-lim.expand(*ar, 2), lim.expand(*ar, 2), (*ar, 2)), shape=ar
+            ),
+            shape=(n,),
+        )
+        self.reward_spec = Composite(
+            agents=Composite(reward=Unbounded((*ar, 1)), shape=ar), shape=(n,)
+        )
+        flag = {"dtype": torch.bool}
+        self.done_spec = Composite(
+            done=Unbounded((n, 1), **flag),
+            terminated=Unbounded((n, 1), **flag),
+            truncated=Unbounded((n, 1), **flag),
+            agents=Composite(
+                done=Unbounded((*ar, 1), **flag),
+                terminated=Unbounded((*ar, 1), **flag),
+                truncated=Unbounded((*ar, 1), **flag),
+                shape=ar,
+            ),
+            shape=(n,),
+        )
+
+    def _set_seed(self, seed: int | None) -> None:
+        seed = 0 if seed is None else int(seed)
+        self.seed = seed
+        # separate streams per slot: episode draws never depend on how long episodes ran
+        self._episode_rng = [np.random.default_rng([seed, e, 0]) for e in range(self.num_envs)]
+        self._noise_rng = [np.random.default_rng([seed, e, 1]) for e in range(self.num_envs)]
+
+    # --- episodes ------------------------------------------------------------------------
+    def _scene_for(self, e: int) -> Scene:
+        p = self.slot_params
+        cfg = self.cfg
+        return Scene(cfg.layout, cfg.corridor_width, float(p["gap_width"][e]),
+                     float(p["gap_offset"][e]), cfg.wall_thickness, self.x_min, self.x_max)
+
+    def _reset_world(self, e: int) -> None:
+        cfg = self.cfg
+        scene = self._scene_for(e)
+        if scene != self.scenes[e]:
+            self.world.set_scene(e, scene)
+            self.mapper.draw_scene(e, scene, road_outer=8.0)
+            self.scenes[e] = scene
+        rng = self._episode_rng[e]
+        poses, goals = draw_episode(
+            rng,
+            num_robots=self.num_robots,
+            corridor_width=cfg.corridor_width,
+            start_distance=cfg.start_distance,
+            separation=tuple(cfg.start_separation),
+            heading_noise=cfg.heading_noise,
+            goal_distance=cfg.goal_distance,
+            goal_min_separation=cfg.goal_min_separation,
+        )
+        self.world.place_robots(e, poses)
+        self.goal[e] = goals
+        self.prev_pose[e] = poses
+        self.velocity[e] = 0.0
+        self.action_scale[e] = rng.uniform(*cfg.noise.action_scale, size=self.num_robots)
+        self.reached[e] = self.touching[e] = self.contacted[e] = False
+        self.time_to_goal[e] = np.nan
+        self.robot_collision[e] = False
+        self.steps[e] = 0
+        self.dropout[e] = float(self.slot_params["dropout"][e])
+        self.false_positive[e] = float(self.slot_params["false_positive"][e])
+
+    def _reset(self, tensordict: TensorDictBase | None = None, **kwargs: Any) -> TensorDictBase:
+        mask = None if tensordict is None else tensordict.get("_reset", None)
+        if mask is None:
+            worlds = np.arange(self.num_envs)
+        else:
+            worlds = np.flatnonzero(mask.reshape(self.num_envs).cpu().numpy())
+        for e in worlds:
+            self._reset_world(int(e))
+        self._observe(worlds, reset=True)
+        no = np.zeros(self.num_envs, dtype=bool)
+        return self._output(no, no, rewards=None)
+
+    # --- stepping ------------------------------------------------------------------------
+    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
+        action = tensordict.get(("agents", "action")).detach().cpu().numpy().astype(np.float64)
+        if not np.isfinite(action).all():
+            raise ValueError("('agents', 'action') holds non-finite values (NaN or inf)")
+        v = np.clip(action[..., 0], -V_MAX, V_MAX) * self.action_scale
+        w = np.clip(action[..., 1], -W_MAX, W_MAX) * self.action_scale
+        driving = ~self.reached
+        v[~driving] = 0.0
+        w[~driving] = 0.0
+        rr, touching = self.world.step(v, w)
+        pose = self.world.pose
+        self._measure_velocity(pose)
+        self.steps += 1
+        time = self.steps * self.dt
+
+        dist = np.linalg.norm(pose[..., :2] - self.goal, axis=-1)
+        arrived = driving & (dist < self.cfg.goal_radius)
+        rc = self.reward_cfg
+        step_delay = rc.delay * self.dt
+        reward = -step_delay * driving - rc.collision_scale * step_delay * (touching & driving)
+        reward = reward + rc.goal * arrived
+        self.time_to_goal[arrived] = np.broadcast_to(time[:, None], arrived.shape)[arrived]
+        self.reached |= arrived
+        self.touching = touching
+        self.contacted |= touching
+        collided = rr.any(axis=(1, 2))
+        self.robot_collision |= collided
+
+        still = ~self.reached
+        all_stuck = still.any(axis=1) & (touching | ~still).all(axis=1)
+        terminated = collided | ~still.any(axis=1) | all_stuck
+        truncated = (self.steps >= self.max_steps) & ~terminated
+        self._observe(np.arange(self.num_envs), reset=False)
+        return self._output(terminated, truncated, rewards=reward)
+
+    def _measure_velocity(self, pose: np.ndarray) -> None:
+        d = pose - self.prev_pose
+        dyaw = (d[..., 2] + np.pi) % (2 * np.pi) - np.pi
+        mid = self.prev_pose[..., 2] + dyaw / 2
+        self.velocity[..., 0] = (d[..., 0] * np.cos(mid) + d[..., 1] * np.sin(mid)) / self.dt
+        self.velocity[..., 1] = dyaw / self.dt
+        self.prev_pose = pose.copy()
+
+    # --- observation ---------------------------------------------------------------------
+    def _observe(self, worlds: np.ndarray, reset: bool) -> None:
+        """Compute the observation of `worlds` into `obs_state` / `obs_map` (fresh arrays)."""
+        if worlds.size == 0:
+            return
+        pose = self.world.pose[worlds]
+        cfg = self.cfg.noise
+        view = pose
+        if cfg.pose_std[0] > 0 or cfg.pose_std[1] > 0:
+            jitter = np.stack([g.normal(0.0, 1.0, size=(self.num_robots, 3))
+                               for g in (self._noise_rng[e] for e in worlds)])
+            view = pose + jitter * np.array([cfg.pose_std[0], cfg.pose_std[0], cfg.pose_std[1]])
+        maps = self.mapper.maps(pose, view, worlds=worlds)
+        corrupt_maps(maps, [self._noise_rng[e] for e in worlds], self.dropout[worlds],
+                     self.false_positive[worlds])
+        maps = self._delay(maps, worlds, reset)
+        full = worlds.size == self.num_envs
+        if full:
+            self.obs_map = maps
+        else:
+            self.obs_map = self.obs_map.copy()
+            self.obs_map[worlds] = maps
+        state = self.obs_state.copy()
+        yaw = pose[..., 2]
+        rel = self.goal[worlds] - pose[..., :2]
+        c, s = np.cos(yaw), np.sin(yaw)
+        state[worlds, :, 0] = self.velocity[worlds, :, 1]
+        state[worlds, :, 1] = self.velocity[worlds, :, 0]
+        state[worlds, :, 2:4] = self.world.roll_pitch[worlds]
+        state[worlds, :, 4] = c * rel[..., 0] + s * rel[..., 1]
+        state[worlds, :, 5] = -s * rel[..., 0] + c * rel[..., 1]
+        self.obs_state = state
+
+    def _delay(self, maps: np.ndarray, worlds: np.ndarray, reset: bool) -> np.ndarray:
+        """Sensor latency: emit the map from `latency_steps` control steps ago."""
+        lag = self.cfg.noise.latency_steps
+        if lag == 0:
+            return maps
+        if not self._map_history:
+            self._map_history = [np.zeros_like(self.obs_map) for _ in range(lag)]
+        if reset:  # a fresh episode has no past: its first maps are the current one
+            for h in self._map_history:
+                h[worlds] = maps
+            return maps
+        oldest = self._map_history.pop(0)
+        out = oldest[worlds].copy()
+        newest = oldest  # recycle the buffer
+        newest[worlds] = maps
+        self._map_history.append(newest)
+        return out
+
+    def _output(
+        self, terminated: np.ndarray, truncated: np.ndarray, rewards: np.ndarray | None
+    ) -> TensorDictBase:
+        n, r = self.num_envs, self.num_robots
+        done = terminated | truncated
+        t = torch.from_numpy
+        term_t = t(terminated.reshape(n, 1))
+        trunc_t = t(truncated.reshape(n, 1))
+        done_t = t(done.reshape(n, 1))
+        success = self.reached.all(1) & ~self.robot_collision & ~self.contacted.any(1)
+        scenes = self.scenes
+        geo = np.array([[s.gap_width, s.gap_offset, s.corridor_width] for s in scenes])
+        agents = {
+            "observation": {
+                "state": t(self.obs_state),
+                "occupancy": t(self.obs_map),
+            },
+            "info": {
+                "pose": t(self.world.pose.astype(np.float32)),
+                "velocity": t(self.velocity.astype(np.float32)),
+                "goal": t(self.goal.astype(np.float32)),
+                "reached_goal": t(self.reached[..., None].copy()),
+                "obstacle_contact": t(self.touching[..., None].copy()),
+                "obstacle_contacted": t(self.contacted[..., None].copy()),
+                "time_to_goal": t(self.time_to_goal[..., None].astype(np.float32)),
+            },
+            "done": done_t.unsqueeze(1).expand(n, r, 1).clone(),
+            "terminated": term_t.unsqueeze(1).expand(n, r, 1).clone(),
+            "truncated": trunc_t.unsqueeze(1).expand(n, r, 1).clone(),
+        }
+        if rewards is not None:
+            agents["reward"] = t(rewards[..., None].astype(np.float32))
+        out = {
+            "agents": TensorDict(agents, batch_size=(n, r), device=self.device),
+            "info": {
+                "gap_width": t(geo[:, 0:1].astype(np.float32)),
+                "gap_offset": t(geo[:, 1:2].astype(np.float32)),
+                "corridor_width": t(geo[:, 2:3].astype(np.float32)),
+                "time": t((self.steps * self.dt)[:, None].astype(np.float32)),
+                "robot_collision": t(self.robot_collision[:, None].copy()),
+                "obstacle_contact": t(self.contacted.any(1, keepdims=True)),
+                "success": t(success[:, None]),
+            },
+            "done": done_t,
+            "terminated": term_t,
+            "truncated": trunc_t,
+        }
+        return TensorDict(out, batch_size=self.batch_size, device=self.device)
+
+    # --- parameters, rendering, lifecycle ------------------------------------------------
+    def set_slot_params(self, slots: Any = slice(None), **values: float) -> None:
+        """Write per-slot parameters (``gap_width``, ``gap_offset``, ``dropout``,
+        ``false_positive``); they apply at each slot's next reset."""
+        for name, val in values.items():
+            if name not in self.slot_params.keys():
+                raise KeyError(f"unknown slot parameter {name!r}; known: "
+                               f"{sorted(self.slot_params.keys())}")
+            if name == "gap_width":
+                val_t = torch.as_tensor(val, dtype=torch.float64)
+                if not torch.isfinite(val_t).all() or (val_t <= 0).any():
+                    raise ValueError(f"env.gap_width must be > 0, got {val}")
+                if (val_t >= self.cfg.corridor_width).any():
+                    raise ValueError(f"env.gap_width {val} is not narrower than the corridor "
+                                     f"({self.cfg.corridor_width} m)")
+            self.slot_params[name][slots] = torch.as_tensor(val, dtype=torch.float64)
+
+    def render(self, index: int = 0, pixels_per_metre: int = 20) -> np.ndarray:
+        """Top-down RGB image [H, W, 3] of slot `index`: walls grey, robots coloured, goals
+        as rings in their robot's colour; x to the right, y up."""
+        scene = self.scenes[index]
+        if scene is None:
+            raise RuntimeError("render() before reset(): nothing to draw yet")
+        return render_scene(scene, self.world.pose[index], self.goal[index],
+                            self.cfg.goal_radius, pixels_per_metre)
+
+    def close(self, *, raise_if_closed: bool = True) -> None:
+        if getattr(self, "world", None) is not None:
+            self.world.close()
+        try:
+            super().close(raise_if_closed=raise_if_closed)
+        except TypeError:  # older signature
+            super().close()
+
+    @property
+    def footprints(self) -> np.ndarray:
+        """Corners [num_envs, num_robots, 4, 2] of every robot's footprint."""
+        return footprint_corners(self.world.pose)

@@ -1,0 +1,121 @@
+"""Scene geometry of one world: the corridor, the gap and the robot footprint.
+
+Pure numpy. The same description feeds the PyBullet bodies (`world.py`) and the occupancy
+rasteriser (`occupancy.py`), so what the robot sees is what it can hit. Frame: x along the
+corridor towards the gap, y to the left, the gap wall centred on x = 0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+ROBOT_LENGTH = 1.4
+ROBOT_WIDTH = 0.78
+ROBOT_HALF = np.array([ROBOT_LENGTH / 2, ROBOT_WIDTH / 2])
+BOLLARD_RADIUS = 0.15
+LAYOUTS = ("tunnel", "road")
+
+
+@dataclass(frozen=True)
+class Rect:
+    """Axis-aligned rectangle by centre and half extents."""
+
+    cx: float
+    cy: float
+    hx: float
+    hy: float
+
+
+@dataclass(frozen=True)
+class Circle:
+    cx: float
+    cy: float
+    r: float
+
+
+@dataclass(frozen=True)
+class Scene:
+    """The static obstacles of one world, for one episode.
+
+    `x_min`/`x_max` are the inner faces of the end walls that close the corridor behind the
+    starts and past the goals (so a reversing robot cannot leave the mapped area).
+    """
+
+    layout: str
+    corridor_width: float
+    gap_width: float
+    gap_offset: float
+    wall_thickness: float
+    x_min: float
+    x_max: float
+
+    def __post_init__(self) -> None:
+        if self.layout not in LAYOUTS:
+            raise ValueError(f"env.layout: unknown layout {self.layout!r}; known: {LAYOUTS}")
+        if not np.isfinite(self.gap_width) or self.gap_width <= 0:
+            raise ValueError(f"env.gap_width must be > 0, got {self.gap_width}")
+        lo, hi = self.gap_edges
+        half = self.corridor_width / 2
+        if lo <= -half or hi >= half:
+            name = "env.tunnel_width" if self.layout == "tunnel" else "env.road_width"
+            raise ValueError(
+                f"env.gap_width={self.gap_width} at env.gap_offset={self.gap_offset} does not fit "
+                f"inside the corridor ({name}={self.corridor_width}): the opening must lie "
+                "strictly between the side walls"
+            )
+
+    @property
+    def gap_edges(self) -> tuple[float, float]:
+        """Lateral (y) limits of the free opening."""
+        return (self.gap_offset - self.gap_width / 2, self.gap_offset + self.gap_width / 2)
+
+    @property
+    def half_width(self) -> float:
+        return self.corridor_width / 2
+
+    def rects(self, side_thickness: float = 0.3, outer: float = 0.0) -> list[Rect]:
+        """Static boxes. `outer` thickens side walls and end walls outwards (the road's grass)."""
+        w = self.half_width
+        t = side_thickness + outer
+        length = self.x_max - self.x_min + 2 * t
+        xc = (self.x_min + self.x_max) / 2
+        out = [
+            Rect(xc, w + t / 2, length / 2, t / 2),  # left side wall / road edge
+            Rect(xc, -w - t / 2, length / 2, t / 2),  # right side wall / road edge
+            Rect(self.x_min - t / 2, 0.0, t / 2, w + t),  # back wall
+            Rect(self.x_max + t / 2, 0.0, t / 2, w + t),  # front wall
+        ]
+        if self.layout == "tunnel":
+            lo, hi = self.gap_edges
+            h = self.wall_thickness / 2
+            out.append(Rect(0.0, (hi + w) / 2, h, (w - hi) / 2))  # left of the opening
+            out.append(Rect(0.0, (lo - w) / 2, h, (lo + w) / 2))  # right of the opening
+        return out
+
+    def circles(self) -> list[Circle]:
+        if self.layout != "road":
+            return []
+        lo, hi = self.gap_edges
+        r = BOLLARD_RADIUS
+        return [Circle(0.0, hi + r, r), Circle(0.0, lo - r, r)]
+
+
+def footprint_corners(pose: np.ndarray) -> np.ndarray:
+    """Corners [..., 4, 2] of robot footprints from poses [..., 3] (x, y, yaw)."""
+    c, s = np.cos(pose[..., 2]), np.sin(pose[..., 2])
+    local = np.array([[1, 1], [1, -1], [-1, -1], [-1, 1]]) * ROBOT_HALF
+    rot = np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)  # [..., 2, 2]
+    return pose[..., None, :2] + np.einsum("...ij,kj->...ki", rot, local)
+
+
+def footprint_gap(pose_a: np.ndarray, pose_b: np.ndarray) -> float:
+    """Separating distance between two footprints (<= 0 when they overlap), by SAT."""
+    ca, cb = footprint_corners(pose_a), footprint_corners(pose_b)
+    best = -np.inf
+    for yaw in (pose_a[2], pose_b[2]):
+        for axis in (np.array([np.cos(yaw), np.sin(yaw)]), np.array([-np.sin(yaw), np.cos(yaw)])):
+            pa, pb = ca @ axis, cb @ axis
+            best = max(best, pb.min() - pa.max(), pa.min() - pb.max())
+    return float(best)

@@ -1,0 +1,224 @@
+"""Many give-way worlds as spatially separated copies inside one PyBullet client.
+
+One client for all worlds was measured faster than one client per world (see the README's
+benchmark section): one `stepSimulation` advances every world, and one `getContactPoints`
+reports every contact. Worlds sit `spacing` metres apart along y, so they never touch.
+
+The robots are free boxes with gravity off and no ground: each physics sub-step their
+velocity is set from (v, w) and PyBullet resolves contacts, so a robot driven into a wall
+slides along it instead of being frozen. A huge roll/pitch inertia keeps them planar.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pybullet as p
+
+from giveway.sim.geometry import ROBOT_HALF, Scene
+
+ROBOT_HEIGHT = 0.5
+WALL_HEIGHT = 1.0
+ROBOT_MASS = 300.0
+
+
+class BatchedWorld:
+    """`num_worlds` worlds of `num_robots` robots each, stepped together.
+
+    Arrays are indexed [world, robot]. Poses are in each world's own frame (gap at x = 0).
+    Static bodies are moved (never rebuilt) when a world's scene changes between episodes.
+    """
+
+    def __init__(
+        self,
+        num_worlds: int,
+        num_robots: int,
+        control_dt: float = 0.1,
+        substeps: int = 2,
+        friction: float = 0.1,
+        spacing: float = 100.0,
+        contact_tolerance: float = 1e-3,
+    ) -> None:
+        if substeps < 1:
+            raise ValueError(f"env.physics_substeps must be >= 1, got {substeps}")
+        self.num_worlds, self.num_robots = num_worlds, num_robots
+        self.control_dt, self.substeps = control_dt, substeps
+        self.contact_tolerance = contact_tolerance
+        self.origin_y = np.arange(num_worlds) * spacing
+        self._cid = p.connect(p.DIRECT)
+        c = self._cid
+        p.setGravity(0, 0, 0, physicsClientId=c)
+        p.setPhysicsEngineParameter(
+            fixedTimeStep=control_dt / substeps, numSubSteps=1, physicsClientId=c
+        )
+        robot_shape = p.createCollisionShape(
+            p.GEOM_BOX, halfExtents=[*ROBOT_HALF, ROBOT_HEIGHT / 2], physicsClientId=c
+        )
+        izz = ROBOT_MASS * (4 * ROBOT_HALF**2).sum() / 12
+        self.robot_ids = np.zeros((num_worlds, num_robots), dtype=np.int64)
+        for e in range(num_worlds):
+            for r in range(num_robots):
+                b = p.createMultiBody(
+                    ROBOT_MASS,
+                    robot_shape,
+                    basePosition=[0.0, self.origin_y[e] + 5.0 * r, ROBOT_HEIGHT / 2],
+                    physicsClientId=c,
+                )
+                p.changeDynamics(
+                    b,
+                    -1,
+                    lateralFriction=friction,
+                    linearDamping=0.0,
+                    angularDamping=0.0,
+                    localInertiaDiagonal=[1e9, 1e9, izz],
+                    physicsClientId=c,
+                )
+                self.robot_ids[e, r] = b
+        self._friction = friction
+        self._static: list[list[int]] = [[] for _ in range(num_worlds)]
+        self._static_shapes: dict[tuple, int] = {}
+        self._scenes: list[Scene | None] = [None] * num_worlds
+        # body id -> flat robot index (world * R + robot), or -1 for static bodies
+        self._owner = np.full(int(self.robot_ids.max()) + 1, -1, dtype=np.int64)
+        self._owner[self.robot_ids.ravel()] = np.arange(self.robot_ids.size)
+        self.pose = np.zeros((num_worlds, num_robots, 3))
+        self.roll_pitch = np.zeros((num_worlds, num_robots, 2))
+
+    # --- scene -----------------------------------------------------------------------------
+    def _shape(self, kind: str, dims: tuple[float, ...]) -> int:
+        key = (kind, *np.round(dims, 6))
+        if key not in self._static_shapes:
+            if kind == "box":
+                sid = p.createCollisionShape(
+                    p.GEOM_BOX, halfExtents=[*dims, WALL_HEIGHT / 2], physicsClientId=self._cid
+                )
+            else:
+                sid = p.createCollisionShape(
+                    p.GEOM_CYLINDER, radius=dims[0], height=WALL_HEIGHT, physicsClientId=self._cid
+                )
+            self._static_shapes[key] = sid
+        return self._static_shapes[key]
+
+    def set_scene(self, world: int, scene: Scene) -> None:
+        """Place `scene`'s obstacles in `world`; bodies are re-created only if shapes change."""
+        if self._scenes[world] == scene:
+            return
+        c = self._cid
+        items = [("box", (r.hx, r.hy), (r.cx, r.cy)) for r in scene.rects()]
+        items += [("cyl", (ci.r,), (ci.cx, ci.cy)) for ci in scene.circles()]
+        bodies = self._static[world]
+        old = self._scenes[world]
+        same_shapes = old is not None and self._shape_keys(old) == [
+            (k, *np.round(d, 6)) for k, d, _ in items
+        ]
+        if not same_shapes:
+            for b in bodies:
+                p.removeBody(b, physicsClientId=c)
+            bodies.clear()
+            for kind, dims, (x, y) in items:
+                b = p.createMultiBody(
+                    0,
+                    self._shape(kind, dims),
+                    basePosition=[x, y + self.origin_y[world], WALL_HEIGHT / 2],
+                    physicsClientId=c,
+                )
+                p.changeDynamics(b, -1, lateralFriction=self._friction, physicsClientId=c)
+                bodies.append(b)
+            top = max(bodies) + 1
+            if top > self._owner.size:
+                self._owner = np.concatenate(
+                    [self._owner, np.full(top - self._owner.size, -1, dtype=np.int64)]
+                )
+        else:
+            for b, (_, _, (x, y)) in zip(bodies, items, strict=True):
+                p.resetBasePositionAndOrientation(
+                    b, [x, y + self.origin_y[world], WALL_HEIGHT / 2], [0, 0, 0, 1],
+                    physicsClientId=c,
+                )
+        self._scenes[world] = scene
+
+    @staticmethod
+    def _shape_keys(scene: Scene) -> list[tuple]:
+        keys = [("box", *np.round((r.hx, r.hy), 6)) for r in scene.rects()]
+        return keys + [("cyl", *np.round((ci.r,), 6)) for ci in scene.circles()]
+
+    # --- robots ----------------------------------------------------------------------------
+    def place_robots(self, world: int, poses: np.ndarray) -> None:
+        """Put world `world`'s robots at `poses` [R, 3], at rest."""
+        c = self._cid
+        for r in range(self.num_robots):
+            x, y, yaw = poses[r]
+            b = int(self.robot_ids[world, r])
+            p.resetBasePositionAndOrientation(
+                b,
+                [x, y + self.origin_y[world], ROBOT_HEIGHT / 2],
+                p.getQuaternionFromEuler([0, 0, yaw]),
+                physicsClientId=c,
+            )
+            p.resetBaseVelocity(b, [0, 0, 0], [0, 0, 0], physicsClientId=c)
+        self.pose[world] = poses
+        self.roll_pitch[world] = 0.0
+
+    def step(self, v: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Advance every world one control step with body-frame commands v, w [W, R].
+
+        Returns (robot_contact [W, R, R] bool, obstacle_contact [W, R] bool): whether each pair
+        of robots, and each robot with a static obstacle, touched during any sub-step.
+        """
+        c = self._cid
+        n = self.robot_ids.size
+        rr = np.zeros((n, n), dtype=bool)
+        ro = np.zeros(n, dtype=bool)
+        ids = self.robot_ids.ravel().tolist()
+        vf, wf = v.ravel(), w.ravel()
+        yaw0 = self.pose[..., 2].ravel()
+        sub_dt = self.control_dt / self.substeps
+        tol = self.contact_tolerance
+        owner = self._owner
+        for k in range(self.substeps):
+            yaw = yaw0 + wf * sub_dt * (k + 0.5)  # mid-sub-step heading, as if unobstructed
+            vx, vy = (vf * np.cos(yaw)).tolist(), (vf * np.sin(yaw)).tolist()
+            wl = wf.tolist()
+            for i, b in enumerate(ids):
+                p.resetBaseVelocity(b, [vx[i], vy[i], 0.0], [0.0, 0.0, wl[i]], physicsClientId=c)
+            p.stepSimulation(physicsClientId=c)
+            for pt in p.getContactPoints(physicsClientId=c):
+                if pt[8] > tol:
+                    continue
+                a, b = owner[pt[1]], owner[pt[2]]
+                if a >= 0 and b >= 0:
+                    rr[a, b] = rr[b, a] = True
+                elif a >= 0:
+                    ro[a] = True
+                elif b >= 0:
+                    ro[b] = True
+        self._read_poses()
+        wn, rn = self.num_worlds, self.num_robots
+        rr4 = rr.reshape(wn, rn, wn, rn)
+        same = rr4[np.arange(wn), :, np.arange(wn), :]  # [W, R, R]
+        return same, ro.reshape(wn, rn)
+
+    def _read_poses(self) -> None:
+        c = self._cid
+        for e in range(self.num_worlds):
+            for r in range(self.num_robots):
+                pos, orn = p.getBasePositionAndOrientation(
+                    int(self.robot_ids[e, r]), physicsClientId=c
+                )
+                roll, pitch, yaw = p.getEulerFromQuaternion(orn)
+                self.pose[e, r] = (pos[0], pos[1] - self.origin_y[e], yaw)
+                self.roll_pitch[e, r] = (roll, pitch)
+
+    def close(self) -> None:
+        if self._cid is not None and p.isConnected(self._cid):
+            p.disconnect(self._cid)
+        self._cid = None
+
+    @property
+    def connected(self) -> bool:
+        return self._cid is not None and bool(p.isConnected(self._cid))
+
+    def __del__(self) -> None:  # a forgotten env must not leak its client
+        try:
+            self.close()
+        except Exception:
+            pass
