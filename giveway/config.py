@@ -51,6 +51,7 @@ class EnvConfig:
     control_hz: float = 10.0
     physics_substeps: int = 2
     friction: float = 0.1
+    privileged_info: bool = True  # per-robot ground truth under ("agents", "info")
     noise: NoiseConfig = field(default_factory=NoiseConfig)
 
     @property

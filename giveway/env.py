@@ -161,6 +161,7 @@ class GiveWayEnv(EnvBase):
         self.action_scale = np.ones((n, r))
         self.dropout = np.zeros(n)
         self.false_positive = np.zeros(n)
+        self.gap = np.zeros((n, 2), dtype=np.float32)  # width, offset of each slot's scene
         self.obs_state = np.zeros((n, r, STATE_DIM), dtype=np.float32)
         self.obs_map = np.zeros((n, r, MAP_SIZE, MAP_SIZE), dtype=np.uint8)
         self._map_history: list[np.ndarray] = []
@@ -174,33 +175,28 @@ class GiveWayEnv(EnvBase):
             velocity=Unbounded((*ar, 2)),  # measured v, w
             goal=Unbounded((*ar, 2)),
             reached_goal=Unbounded((*ar, 1), dtype=torch.bool),
-            obstacle_contact=Unbounded((*ar, 1), dtype=torch.bool),  # this step
-            obstacle_contacted=Unbounded((*ar, 1), dtype=torch.bool),  # this episode
+            obstacle_contact=Unbounded((*ar, 1), dtype=torch.bool),  # during this step
             time_to_goal=Unbounded((*ar, 1)),  # NaN until reached
             shape=ar,
         )
         info = Composite(
             gap_width=Unbounded((n, 1)),
             gap_offset=Unbounded((n, 1)),
-            corridor_width=Unbounded((n, 1)),
-            time=Unbounded((n, 1)),
-            robot_collision=Unbounded((n, 1), dtype=torch.bool),
-            obstacle_contact=Unbounded((n, 1), dtype=torch.bool),
-            success=Unbounded((n, 1), dtype=torch.bool),
+            time=Unbounded((n, 1)),  # seconds since the episode began
+            robot_collision=Unbounded((n, 1), dtype=torch.bool),  # so far this episode
+            obstacle_contact=Unbounded((n, 1), dtype=torch.bool),  # any robot, so far
+            success=Unbounded((n, 1), dtype=torch.bool),  # all reached, no contact of any kind
             shape=(n,),
         )
+        agents = {"observation": Composite(
+            state=Unbounded((*ar, STATE_DIM)),
+            occupancy=Bounded(0, 1, (*ar, MAP_SIZE, MAP_SIZE), dtype=torch.uint8),
+            shape=ar,
+        )}
+        if self.cfg.privileged_info:
+            agents["info"] = agent_info
         self.observation_spec = Composite(
-            agents=Composite(
-                observation=Composite(
-                    state=Unbounded((*ar, STATE_DIM)),
-                    occupancy=Bounded(0, 1, (*ar, MAP_SIZE, MAP_SIZE), dtype=torch.uint8),
-                    shape=ar,
-                ),
-                info=agent_info,
-                shape=ar,
-            ),
-            info=info,
-            shape=(n,),
+            agents=Composite(agents, shape=ar), info=info, shape=(n,)
         )
         self.action_spec = Composite(
             agents=Composite(
@@ -246,6 +242,7 @@ class GiveWayEnv(EnvBase):
             self.world.set_scene(e, scene)
             self.mapper.draw_scene(e, scene, road_outer=8.0)
             self.scenes[e] = scene
+            self.gap[e] = (scene.gap_width, scene.gap_offset)
         rng = self._episode_rng[e]
         poses, goals = draw_episode(
             rng,
@@ -379,51 +376,48 @@ class GiveWayEnv(EnvBase):
     def _output(
         self, terminated: np.ndarray, truncated: np.ndarray, rewards: np.ndarray | None
     ) -> TensorDictBase:
+        # TensorDict._new_unsafe: the shapes are ours and right by construction, and the
+        # checked constructor costs more than the rest of this method.
         n, r = self.num_envs, self.num_robots
-        done = terminated | truncated
         t = torch.from_numpy
-        term_t = t(terminated.reshape(n, 1))
-        trunc_t = t(truncated.reshape(n, 1))
-        done_t = t(done.reshape(n, 1))
-        success = self.reached.all(1) & ~self.robot_collision & ~self.contacted.any(1)
-        scenes = self.scenes
-        geo = np.array([[s.gap_width, s.gap_offset, s.corridor_width] for s in scenes])
+        term = t(terminated.reshape(n, 1))
+        trunc = t(truncated.reshape(n, 1))
+        done = term | trunc
+        expand = (n, r, 1)
         agents = {
-            "observation": {
-                "state": t(self.obs_state),
-                "occupancy": t(self.obs_map),
-            },
-            "info": {
+            "observation": {"state": t(self.obs_state), "occupancy": t(self.obs_map)},
+            "done": done.unsqueeze(1).expand(expand).clone(),
+            "terminated": term.unsqueeze(1).expand(expand).clone(),
+            "truncated": trunc.unsqueeze(1).expand(expand).clone(),
+        }
+        if rewards is not None:
+            agents["reward"] = t(rewards[..., None].astype(np.float32))
+        if self.cfg.privileged_info:
+            agents["info"] = {
                 "pose": t(self.world.pose.astype(np.float32)),
                 "velocity": t(self.velocity.astype(np.float32)),
                 "goal": t(self.goal.astype(np.float32)),
                 "reached_goal": t(self.reached[..., None].copy()),
                 "obstacle_contact": t(self.touching[..., None].copy()),
-                "obstacle_contacted": t(self.contacted[..., None].copy()),
                 "time_to_goal": t(self.time_to_goal[..., None].astype(np.float32)),
-            },
-            "done": done_t.unsqueeze(1).expand(n, r, 1).clone(),
-            "terminated": term_t.unsqueeze(1).expand(n, r, 1).clone(),
-            "truncated": trunc_t.unsqueeze(1).expand(n, r, 1).clone(),
-        }
-        if rewards is not None:
-            agents["reward"] = t(rewards[..., None].astype(np.float32))
+            }
+        contact = self.contacted.any(1, keepdims=True)
+        success = self.reached.all(1, keepdims=True) & ~self.robot_collision[:, None] & ~contact
         out = {
-            "agents": TensorDict(agents, batch_size=(n, r), device=self.device),
+            "agents": TensorDict._new_unsafe(agents, batch_size=(n, r), device=self.device),
             "info": {
-                "gap_width": t(geo[:, 0:1].astype(np.float32)),
-                "gap_offset": t(geo[:, 1:2].astype(np.float32)),
-                "corridor_width": t(geo[:, 2:3].astype(np.float32)),
+                "gap_width": t(self.gap[:, 0:1].copy()),
+                "gap_offset": t(self.gap[:, 1:2].copy()),
                 "time": t((self.steps * self.dt)[:, None].astype(np.float32)),
                 "robot_collision": t(self.robot_collision[:, None].copy()),
-                "obstacle_contact": t(self.contacted.any(1, keepdims=True)),
-                "success": t(success[:, None]),
+                "obstacle_contact": t(contact),
+                "success": t(success),
             },
-            "done": done_t,
-            "terminated": term_t,
-            "truncated": trunc_t,
+            "done": done,
+            "terminated": term,
+            "truncated": trunc,
         }
-        return TensorDict(out, batch_size=self.batch_size, device=self.device)
+        return TensorDict._new_unsafe(out, batch_size=self.batch_size, device=self.device)
 
     # --- parameters, rendering, lifecycle ------------------------------------------------
     def set_slot_params(self, slots: Any = slice(None), **values: float) -> None:

@@ -2,8 +2,8 @@
 
 Random numbers come from each world's own generator, so a world's noise depends only on its
 seed and its own history (the same seed gives the same noise, whatever the batch size).
-Uniform draws are read as uint16 from raw bytes: several times cheaper than floats at
-N x 80 x 80 cells a step.
+Uniform draws are the generators' raw 64-bit output read as uint16, several times cheaper
+than floats.
 """
 
 from __future__ import annotations
@@ -13,10 +13,11 @@ from collections.abc import Sequence
 import numpy as np
 
 
-def _uniform_u16(rngs: Sequence[np.random.Generator], cells: int) -> np.ndarray:
-    """[W, cells] uint16 uniform draws, one block per world generator."""
-    raw = b"".join(g.bytes(2 * cells) for g in rngs)
-    return np.frombuffer(raw, dtype=np.uint16).reshape(len(rngs), cells)
+def _uniform_u16(rngs: Sequence[np.random.Generator], counts: Sequence[int]) -> np.ndarray:
+    """Concatenated uint16 uniform draws, `counts[i]` from generator i (raw 64-bit output)."""
+    parts = [g.bit_generator.random_raw((int(k) + 3) // 4).view(np.uint16)[:k]
+             for g, k in zip(rngs, counts, strict=True)]
+    return np.concatenate(parts) if parts else np.empty(0, np.uint16)
 
 
 def corrupt_maps(
@@ -25,15 +26,22 @@ def corrupt_maps(
     dropout: np.ndarray,
     false_positive: np.ndarray,
 ) -> np.ndarray:
-    """Drop occupied cells and add false ones, in place. maps uint8 [W, R, M, M]; rates [W]."""
+    """Drop occupied cells and add false ones, in place. maps uint8 [W, R, M, M]; rates [W].
+
+    Dropout draws one number per occupied cell only (they are a small share of the map),
+    false positives one per cell; each world draws from its own generator.
+    """
     nw = maps.shape[0]
     cells = maps[0].size
-    flat = maps.reshape(nw, cells)
+    flat = maps.reshape(-1)
     if np.any(dropout > 0):
-        u = _uniform_u16(rngs, cells)
-        keep = u >= np.round(dropout * 65536.0).astype(np.uint32)[:, None]
-        flat &= keep
+        hit = np.flatnonzero(flat.view(bool))  # maps hold 0/1: the bool view is exact
+        world = hit // cells
+        u = _uniform_u16(rngs, np.bincount(world, minlength=nw))
+        thr = np.round(np.asarray(dropout) * 65536.0).astype(np.uint32)
+        flat[hit[u < thr[world]]] = 0
     if np.any(false_positive > 0):
-        u = _uniform_u16(rngs, cells)
-        flat |= u < np.round(false_positive * 65536.0).astype(np.uint32)[:, None]
+        u = _uniform_u16(rngs, [cells] * nw).reshape(nw, cells)
+        thr = np.round(np.asarray(false_positive) * 65536.0).astype(np.uint32)[:, None]
+        maps.reshape(nw, cells)[u < thr] = 1
     return maps

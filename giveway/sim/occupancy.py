@@ -1,28 +1,31 @@
 """Robot-centred occupancy maps for every robot of every world at once.
 
-Each world's static scene is rasterised once per episode into a fine world bitmap (bit 1).
-Each step the robots' footprints are stamped into it (bit 2), every robot's 80 x 80 map is
-read off by nearest-neighbour lookup on its rotated grid, and the stamps are cleared again.
-The grid rotation is separable (world index = a[row] + b[col]), so the lookup is a handful of
-numpy operations over all N x 80 x 80 cells, not a loop over cells. A robot's own footprint
-always covers the same map cells, so it is masked out with a constant mask.
+Each world's static scene is rasterised once per episode into a fine world bitmap. Each
+step every robot's 80 x 80 map is read off it by nearest-neighbour lookup on the robot's
+rotated grid; the grid rotation is separable (world cell = a[row] + b[col]), so the lookup
+is a handful of numpy operations over all N x 80 x 80 cells, not a loop over cells. The
+other robots' footprints are then drawn exactly in map space, testing only the small window
+of cells each one can cover. A robot's own footprint always covers the same map cells, so
+it is cleared with a constant mask. (torch is used for one thing here: a faster gather.)
 """
 
 from __future__ import annotations
 
 import numpy as np
+import torch
 
 from giveway.sim.geometry import ROBOT_HALF, Scene
 
-STATIC, ROBOT = np.uint8(1), np.uint8(2)
+STATIC = np.uint8(1)
 
 
 class OccupancyMapper:
-    """Holds [W, H, X] world bitmaps and reads robot-centred maps off them.
+    """Holds [W, X, Y] world bitmaps and reads robot-centred maps off them.
 
     `bounds` = (x_min, x_max, y_min, y_max) of the area any world's scene and robots can
-    occupy, in world-local metres; the bitmap adds a margin of half a map so lookups near the
-    edge stay in range (cells beyond are free).
+    occupy, in world-local metres; the bitmap adds a margin larger than the map's
+    half-diagonal, so lookups from inside the bounds never leave it (cells beyond are free).
+    Map convention: row 0 is the robot's front, column 0 its left; 1 = occupied.
     """
 
     def __init__(
@@ -34,36 +37,32 @@ class OccupancyMapper:
         world_resolution: float = 0.05,
     ) -> None:
         self.map_size, self.map_res, self.res = map_size, map_resolution, world_resolution
-        margin = map_size * map_resolution * 0.75  # > half-diagonal 0.707
+        margin = map_size * map_resolution * 0.75  # > half-diagonal (0.707 of the side)
         x0, x1, y0, y1 = bounds
         self.x0, self.y0 = x0 - margin, y0 - margin
         self.nx = int(np.ceil((x1 - x0 + 2 * margin) / world_resolution))
         self.ny = int(np.ceil((y1 - y0 + 2 * margin) / world_resolution))
         self.bitmap = np.zeros((num_worlds, self.nx, self.ny), dtype=np.uint8)
-        self._flat = self.bitmap.reshape(-1)
-        # cell centres in the robot frame: row 0 is the front, column 0 the left
+        self._flat_t = torch.from_numpy(self.bitmap.reshape(-1))  # shares memory
         half = (map_size - 1) / 2
-        self.u = ((half - np.arange(map_size)) * map_resolution).astype(np.float64)
+        self.u = (half - np.arange(map_size)) * map_resolution  # cell centres, robot frame
         self.v = self.u.copy()
         uu, vv = np.meshgrid(self.u, self.v, indexing="ij")
         self.own_mask = (np.abs(uu) <= ROBOT_HALF[0]) & (np.abs(vv) <= ROBOT_HALF[1])
-        # stamp window: bitmap offsets covering a footprint at any heading
-        reach = int(np.ceil(np.hypot(*ROBOT_HALF) / world_resolution)) + 1
-        off = np.arange(-reach, reach + 1)
-        di, dj = np.meshgrid(off, off, indexing="ij")
-        self._ddx = (di.ravel() * world_resolution).astype(np.float32)
-        self._ddy = (dj.ravel() * world_resolution).astype(np.float32)
-        self._dflat = (di.ravel() * self.ny + dj.ravel()).astype(np.int64)
-        self._hx, self._hy = np.float32(ROBOT_HALF[0]), np.float32(ROBOT_HALF[1])
+        self._keep = (~self.own_mask).astype(np.uint8)
         self._world_base = (np.arange(num_worlds) * self.nx * self.ny)[:, None]
-        self._idx = self._iy = np.empty(0, np.int64)
         reach = map_size * map_resolution / np.sqrt(2) + world_resolution
         self._safe_x = (self.x0 + reach, self.x0 + self.nx * world_resolution - reach)
         self._safe_y = (self.y0 + reach, self.y0 + self.ny * world_resolution - reach)
-        self._keep = (~self.own_mask).astype(np.uint8)
+        self._idx = self._iy = np.empty(0, np.int32)
+        # window of map cells that can hold another robot's footprint, around its centre cell
+        w = int(np.ceil(np.hypot(*ROBOT_HALF) / map_resolution)) + 1
+        self._win = np.arange(-w, w + 1)
+        self._pair_cache: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
     def draw_scene(self, world: int, scene: Scene, road_outer: float = 2.0) -> None:
-        """Rasterise `scene`'s static obstacles (cell centres inside a shape are occupied)."""
+        """Rasterise `scene`'s static obstacles (cell centres inside a shape are occupied);
+        on the road layout the edges extend `road_outer` metres outwards (mapped grass)."""
         bm = self.bitmap[world]
         bm[:] = 0
         xs = self.x0 + (np.arange(self.nx) + 0.5) * self.res
@@ -76,31 +75,6 @@ class OccupancyMapper:
         for ci in scene.circles():
             inside = (xs[:, None] - ci.cx) ** 2 + (ys[None, :] - ci.cy) ** 2 <= ci.r**2
             bm[inside] = STATIC
-
-    def _stamp_indices(self, pose: np.ndarray, base: np.ndarray) -> np.ndarray:
-        """Flat bitmap indices covered by each robot's footprint; pose [W, R, 3].
-
-        Cell offsets around each robot's centre cell are fixed, so every per-cell quantity is a
-        per-offset vector plus a per-robot constant.
-        """
-        fx = (pose[..., 0] - self.x0) / self.res
-        fy = (pose[..., 1] - self.y0) / self.res
-        ci, cj = np.floor(fx), np.floor(fy)
-        # centre-cell offset of the robot's position, in metres
-        ex = ((ci + 0.5 - fx) * self.res).reshape(-1, 1).astype(np.float32)
-        ey = ((cj + 0.5 - fy) * self.res).reshape(-1, 1).astype(np.float32)
-        yaw = pose[..., 2].reshape(-1, 1).astype(np.float32)
-        c, s = np.cos(yaw), np.sin(yaw)
-        u = c * self._ddx + (s * self._ddy + (c * ex + s * ey))
-        v = c * self._ddy - (s * self._ddx + (s * ex - c * ey))
-        inside = np.abs(u) <= self._hx
-        inside &= np.abs(v) <= self._hy
-        centre = (base.repeat(pose.shape[1], 1).reshape(-1, 1)
-                  + ci.reshape(-1, 1).astype(np.int64) * self.ny
-                  + cj.reshape(-1, 1).astype(np.int64))
-        flat = centre + self._dflat
-        np.clip(flat, 0, self._flat.size - 1, out=flat)
-        return flat[inside]
 
     def maps(
         self,
@@ -116,39 +90,73 @@ class OccupancyMapper:
         """
         view = pose if view_pose is None else view_pose
         base = self._world_base if worlds is None else self._world_base[worlds]
-        idx = self._stamp_indices(pose, base)
-        self._flat[idx] |= ROBOT
-        try:
-            out = self._lookup(view, base)
-        finally:
-            self._flat[idx] &= ~ROBOT
-        return out
+        occ = self._lookup(view, base)
+        if pose.shape[1] > 1:
+            self._draw_robots(occ, pose, view)
+        return occ
+
+    def _draw_robots(self, occ: np.ndarray, pose: np.ndarray, view: np.ndarray) -> None:
+        """Set the cells of each other robot's footprint in each observer's map: an exact test
+        of cell centres in the other robot's frame, over the window of cells around its centre
+        cell. That frame's coordinates are separable in the window's row and column offsets
+        (u' = alpha[row] + beta[col]), so the test is a few broadcast operations."""
+        obs, oth = self._pairs(pose.shape[1])
+        po, pk = view[:, obs], pose[:, oth]  # [w, P, 3]
+        c, s = np.cos(po[..., 2]), np.sin(po[..., 2])
+        dx, dy = pk[..., 0] - po[..., 0], pk[..., 1] - po[..., 1]
+        du, dv = c * dx + s * dy, -s * dx + c * dy  # other's centre in the observer's frame
+        h, res, m = (self.map_size - 1) / 2, self.map_res, self.map_size
+        row_c = np.rint(h - du / res).astype(np.int64)
+        col_c = np.rint(h - dv / res).astype(np.int64)
+        # window cell (i, j) centre, relative to the other's centre, in the observer's frame
+        eu = ((h - row_c) * res - du)[..., None] - self._win * res  # [w, P, K] along rows
+        ev = ((h - col_c) * res - dv)[..., None] - self._win * res  # along columns
+        phi = pk[..., 2] - po[..., 2]
+        cp, sp = np.cos(phi)[..., None], np.sin(phi)[..., None]
+        # other's frame: x' = cp*eu + sp*ev, y' = cp*ev - sp*eu, each a row term + a column term
+        x_r, x_c = (cp * eu)[..., :, None], (sp * ev)[..., None, :]
+        y_r, y_c = (-sp * eu)[..., :, None], (cp * ev)[..., None, :]
+        inside = np.abs(x_r + x_c) <= ROBOT_HALF[0]
+        inside &= np.abs(y_r + y_c) <= ROBOT_HALF[1]
+        rows = row_c[..., None] + self._win  # [w, P, K]
+        cols = col_c[..., None] + self._win
+        inside &= ((rows >= 0) & (rows < m))[..., :, None] & ((cols >= 0) & (cols < m))[..., None, :]
+        wi, pi, ri, ci = np.nonzero(inside)
+        occ[wi, obs[pi], rows[wi, pi, ri], cols[wi, pi, ci]] = 1
+
+    def _pairs(self, nr: int) -> tuple[np.ndarray, np.ndarray]:
+        """(observer, other) robot index pairs, all ordered pairs of distinct robots."""
+        if nr not in self._pair_cache:
+            o, k = np.meshgrid(np.arange(nr), np.arange(nr), indexing="ij")
+            self._pair_cache[nr] = (o[o != k], k[o != k])
+        return self._pair_cache[nr]
 
     def _lookup(self, view: np.ndarray, base: np.ndarray) -> np.ndarray:
-        # The world cell of map cell (row, col) is a[row] + b[col], in x and in y. Both are
-        # fixed-point integers (8 fractional bits) packed into one int64 (x << 32 | y), so one
-        # broadcast add serves both axes; the sums are exact and the y sum is in [0, 2^32).
-        # The view position is clamped to the scene bounds, and the bitmap margin exceeds the
-        # map's half-diagonal, so every index stays inside its own world's bitmap.
+        # The world cell of map cell (row, col) is a[row] + b[col], in x and in y, in int32
+        # fixed point (8 fractional bits) floored by a shift. The view position is clamped to
+        # the scene bounds and the bitmap margin exceeds the map's half-diagonal, so every index
+        # stays inside its own world's bitmap. The gather is torch's index_select: it takes
+        # int32 indices as they are (numpy's take converts them to int64 first, 2x slower).
         one = 256.0 / self.res
         yaw = view[..., 2:3]
         c, s = np.cos(yaw) * one, np.sin(yaw) * one
         px = (np.clip(view[..., 0:1], *self._safe_x) - self.x0) * one
         py = (np.clip(view[..., 1:2], *self._safe_y) - self.y0) * one
-        a = (np.rint(px + c * self.u).astype(np.int64) << 32) + np.rint(py + s * self.u).astype(
-            np.int64
-        )
-        b = (np.rint(-s * self.v).astype(np.int64) << 32) + np.rint(c * self.v).astype(np.int64)
+        ax = np.rint(px + c * self.u).astype(np.int32)
+        bx = np.rint(-s * self.v).astype(np.int32)
+        ay = np.rint(py + s * self.u).astype(np.int32)
+        by = np.rint(c * self.v).astype(np.int32)
         shape = (*view.shape[:2], self.map_size, self.map_size)
         if self._idx.shape != shape:  # persistent buffers: fresh MB-sized arrays page-fault
-            self._idx, self._iy = np.empty(shape, np.int64), np.empty(shape, np.int64)
-        packed, idx = self._iy, self._idx
-        np.add(a[..., :, None], b[..., None, :], out=packed)
-        np.right_shift(packed, 40, out=idx)
+            self._idx, self._iy = np.empty(shape, np.int32), np.empty(shape, np.int32)
+        idx, iy = self._idx, self._iy
+        np.add(ax[..., :, None], bx[..., None, :], out=idx)
+        idx >>= 8
         idx *= self.ny
-        packed &= 0xFFFFFFFF
-        packed >>= 8
-        idx += packed
-        idx += base[:, :, None, None]
-        occ = self._flat.take(idx)
+        np.add(ay[..., :, None], by[..., None, :], out=iy)
+        iy >>= 8
+        idx += iy
+        idx += base.astype(np.int32)[:, :, None, None]
+        occ = self._flat_t.index_select(0, torch.from_numpy(idx).view(-1)).numpy()
+        occ = occ.reshape(shape)
         return np.minimum(occ, self._keep, out=occ)  # 0/1, own footprint cleared
