@@ -44,7 +44,10 @@ def measure(make: Callable[[int], EnvBase], num_envs: int, seconds: float) -> fl
     env = make(num_envs)
     frames = num_envs * STEPS_PER_BATCH
     collector = Collector(
-        env, RandomPolicy(env.full_action_spec), frames_per_batch=frames, total_frames=-1,
+        env,
+        RandomPolicy(env.full_action_spec),
+        frames_per_batch=frames,
+        total_frames=-1,
         compact_obs=True,
     )
     batches = iter(collector)
@@ -60,15 +63,17 @@ def measure(make: Callable[[int], EnvBase], num_envs: int, seconds: float) -> fl
 
 
 def giveway(privileged: bool) -> Callable[[int], EnvBase]:
-    return lambda n: GiveWayEnv(num_envs=n, num_robots=2, seed=0, device=None,
-                                privileged_info=privileged)
+    return lambda n: GiveWayEnv(
+        num_envs=n, num_robots=2, seed=0, device=None, privileged_info=privileged
+    )
 
 
 def vmas(n: int) -> EnvBase:
     from torchrl.envs.libs.vmas import VmasEnv
 
-    return VmasEnv("give_way", num_envs=n, continuous_actions=True, max_steps=400, device="cpu",
-                   seed=0)
+    return VmasEnv(
+        "give_way", num_envs=n, continuous_actions=True, max_steps=400, device="cpu", seed=0
+    )
 
 
 def main() -> None:
@@ -93,8 +98,13 @@ def main() -> None:
     for n in args.num_envs:
         for name, extra, make in impls:
             rate = measure(make, n, args.seconds)
-            row = {"impl": name, "num_envs": n, "env_steps_per_s": round(rate, 1), **extra,
-                   "machine": where}
+            row = {
+                "impl": name,
+                "num_envs": n,
+                "env_steps_per_s": round(rate, 1),
+                **extra,
+                "machine": where,
+            }
             print(json.dumps(row), flush=True)
 
 

@@ -82,7 +82,8 @@ def structured(schema: type[T], node: Any, where: str) -> T:
         merged = OmegaConf.merge(base, node if isinstance(node, DictConfig) else dict(node))
     except OmegaConfBaseException as err:
         key = getattr(err, "full_key", None) or getattr(err, "key", "")
-        raise ValueError(f"{where}.{key}: {err.msg if hasattr(err, 'msg') else err}") from None
+        first = str(err).splitlines()[0] if str(err) else type(err).__name__
+        raise ValueError(f"{where}.{key}: {first}") from None
     return OmegaConf.to_object(merged)  # type: ignore[return-value]
 
 

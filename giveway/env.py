@@ -6,7 +6,7 @@ multi-agent convention: per-robot entries live in the ``"agents"`` group of shap
 ``[num_envs, num_robots]``; ``"info"`` entries (root and per robot) are privileged ground
 truth for the prior, the baselines and the metrics, never read by the learned actor.
 
-Per-slot episode parameters (gap width, gap offset, noise rates) live in a shared-memory
+Per-slot episode parameters (gap width, gap offset, noise rates) live in a memory-mapped
 TensorDict, `slot_params`: writing into it, from this process or from the process that owns
 a collector whose workers hold the env, takes effect at each slot's next reset. That is how
 the curricula change the gap while a collector runs.
@@ -14,6 +14,10 @@ the curricula change the gap while a collector runs.
 
 from __future__ import annotations
 
+import atexit
+import os
+import shutil
+import tempfile
 from typing import Any
 
 import numpy as np
@@ -23,8 +27,8 @@ from torchrl.data import Bounded, Composite, Unbounded
 from torchrl.envs import EnvBase
 
 from giveway.config import EnvConfig, RewardConfig, replace, structured
-from giveway.sim.episode import separation_bounds
 from giveway.sim.episode import sample_episode as draw_episode
+from giveway.sim.episode import separation_bounds
 from giveway.sim.geometry import LAYOUTS, Scene, footprint_corners
 from giveway.sim.noise import corrupt_maps
 from giveway.sim.occupancy import OccupancyMapper
@@ -36,10 +40,16 @@ W_MAX = 0.75  # rad/s
 MAP_SIZE = 80
 MAP_RESOLUTION = 0.1
 STATE_DIM = 6  # [angular velocity, linear velocity, roll, pitch, goal x, goal y]
+_SHM = "/dev/shm"
 
 
 def make_slot_params(num_envs: int, cfg: EnvConfig) -> TensorDict:
-    """Per-slot episode parameters in shared memory, initialised from `cfg`."""
+    """Per-slot episode parameters, initialised from `cfg`, in memory-mapped files.
+
+    Memory-mapped (not merely shared-memory) tensors pickle by file name, so an env rebuilt
+    in a collector worker from a pickled constructor reads the very same numbers; plain
+    shared-memory tensors are copied by the cloudpickle that collectors use.
+    """
     params = TensorDict(
         {
             "gap_width": torch.full((num_envs,), cfg.gap_width, dtype=torch.float64),
@@ -51,7 +61,9 @@ def make_slot_params(num_envs: int, cfg: EnvConfig) -> TensorDict:
         },
         batch_size=[num_envs],
     )
-    return params.share_memory_()
+    where = tempfile.mkdtemp(prefix="giveway-slots-", dir=_SHM if os.path.isdir(_SHM) else None)
+    atexit.register(shutil.rmtree, where, ignore_errors=True)
+    return params.memmap_(prefix=where)
 
 
 class GiveWayEnv(EnvBase):
@@ -78,8 +90,11 @@ class GiveWayEnv(EnvBase):
         **overrides: Any,
     ) -> None:
         cfg = structured(EnvConfig, config, "env")
-        for name, val in (("num_envs", num_envs), ("num_robots", num_robots),
-                          ("gap_width", gap_width)):
+        for name, val in (
+            ("num_envs", num_envs),
+            ("num_robots", num_robots),
+            ("gap_width", gap_width),
+        ):
             if val is not None:
                 overrides[name] = val
         cfg = replace(cfg, **overrides) if overrides else cfg
@@ -133,19 +148,29 @@ class GiveWayEnv(EnvBase):
             if not 0.0 <= val <= 1.0:
                 raise ValueError(f"env.noise.{name} must be in [0, 1], got {val}")
         if len(n.action_scale) != 2 or not 0 < n.action_scale[0] <= n.action_scale[1]:
-            raise ValueError(f"env.noise.action_scale must be [low, high] > 0, got "
-                             f"{list(n.action_scale)}")
+            raise ValueError(
+                f"env.noise.action_scale must be [low, high] > 0, got {list(n.action_scale)}"
+            )
         if len(n.pose_std) != 2 or min(n.pose_std) < 0:
-            raise ValueError(f"env.noise.pose_std must be [metres, radians] >= 0, got "
-                             f"{list(n.pose_std)}")
+            raise ValueError(
+                f"env.noise.pose_std must be [metres, radians] >= 0, got {list(n.pose_std)}"
+            )
         if n.latency_steps < 0:
             raise ValueError(f"env.noise.latency_steps must be >= 0, got {n.latency_steps}")
         if len(cfg.start_separation) != 2:
             raise ValueError("env.start_separation must be [low, high]")
-        separation_bounds(tuple(cfg.start_separation), cfg.corridor_width, cfg.num_robots,
-                          cfg.heading_noise)
-        Scene(cfg.layout, cfg.corridor_width, cfg.gap_width, cfg.gap_offset, cfg.wall_thickness,
-              -1.0, 1.0)  # checks the gap against the corridor
+        separation_bounds(
+            tuple(cfg.start_separation), cfg.corridor_width, cfg.num_robots, cfg.heading_noise
+        )
+        Scene(
+            cfg.layout,
+            cfg.corridor_width,
+            cfg.gap_width,
+            cfg.gap_offset,
+            cfg.wall_thickness,
+            -1.0,
+            1.0,
+        )  # checks the gap against the corridor
 
     def _alloc_state(self) -> None:
         n, r = self.num_envs, self.num_robots
@@ -188,16 +213,16 @@ class GiveWayEnv(EnvBase):
             success=Unbounded((n, 1), dtype=torch.bool),  # all reached, no contact of any kind
             shape=(n,),
         )
-        agents = {"observation": Composite(
-            state=Unbounded((*ar, STATE_DIM)),
-            occupancy=Bounded(0, 1, (*ar, MAP_SIZE, MAP_SIZE), dtype=torch.uint8),
-            shape=ar,
-        )}
+        agents = {
+            "observation": Composite(
+                state=Unbounded((*ar, STATE_DIM)),
+                occupancy=Bounded(0, 1, (*ar, MAP_SIZE, MAP_SIZE), dtype=torch.uint8),
+                shape=ar,
+            )
+        }
         if self.cfg.privileged_info:
             agents["info"] = agent_info
-        self.observation_spec = Composite(
-            agents=Composite(agents, shape=ar), info=info, shape=(n,)
-        )
+        self.observation_spec = Composite(agents=Composite(agents, shape=ar), info=info, shape=(n,))
         self.action_spec = Composite(
             agents=Composite(
                 action=Bounded(-lim.expand(*ar, 2), lim.expand(*ar, 2), (*ar, 2)), shape=ar
@@ -232,8 +257,15 @@ class GiveWayEnv(EnvBase):
     def _scene_for(self, e: int) -> Scene:
         p = self.slot_params
         cfg = self.cfg
-        return Scene(cfg.layout, cfg.corridor_width, float(p["gap_width"][e]),
-                     float(p["gap_offset"][e]), cfg.wall_thickness, self.x_min, self.x_max)
+        return Scene(
+            cfg.layout,
+            cfg.corridor_width,
+            float(p["gap_width"][e]),
+            float(p["gap_offset"][e]),
+            cfg.wall_thickness,
+            self.x_min,
+            self.x_max,
+        )
 
     def _reset_world(self, e: int) -> None:
         cfg = self.cfg
@@ -331,12 +363,20 @@ class GiveWayEnv(EnvBase):
         cfg = self.cfg.noise
         view = pose
         if cfg.pose_std[0] > 0 or cfg.pose_std[1] > 0:
-            jitter = np.stack([g.normal(0.0, 1.0, size=(self.num_robots, 3))
-                               for g in (self._noise_rng[e] for e in worlds)])
+            jitter = np.stack(
+                [
+                    g.normal(0.0, 1.0, size=(self.num_robots, 3))
+                    for g in (self._noise_rng[e] for e in worlds)
+                ]
+            )
             view = pose + jitter * np.array([cfg.pose_std[0], cfg.pose_std[0], cfg.pose_std[1]])
         maps = self.mapper.maps(pose, view, worlds=worlds)
-        corrupt_maps(maps, [self._noise_rng[e] for e in worlds], self.dropout[worlds],
-                     self.false_positive[worlds])
+        corrupt_maps(
+            maps,
+            [self._noise_rng[e] for e in worlds],
+            self.dropout[worlds],
+            self.false_positive[worlds],
+        )
         maps = self._delay(maps, worlds, reset)
         full = worlds.size == self.num_envs
         if full:
@@ -425,16 +465,38 @@ class GiveWayEnv(EnvBase):
         ``false_positive``); they apply at each slot's next reset."""
         for name, val in values.items():
             if name not in self.slot_params.keys():
-                raise KeyError(f"unknown slot parameter {name!r}; known: "
-                               f"{sorted(self.slot_params.keys())}")
+                raise KeyError(
+                    f"unknown slot parameter {name!r}; known: {sorted(self.slot_params.keys())}"
+                )
             if name == "gap_width":
                 val_t = torch.as_tensor(val, dtype=torch.float64)
                 if not torch.isfinite(val_t).all() or (val_t <= 0).any():
                     raise ValueError(f"env.gap_width must be > 0, got {val}")
                 if (val_t >= self.cfg.corridor_width).any():
-                    raise ValueError(f"env.gap_width {val} is not narrower than the corridor "
-                                     f"({self.cfg.corridor_width} m)")
+                    raise ValueError(
+                        f"env.gap_width {val} is not narrower than the corridor "
+                        f"({self.cfg.corridor_width} m)"
+                    )
             self.slot_params[name][slots] = torch.as_tensor(val, dtype=torch.float64)
+
+    def place(self, slot: int, poses: Any, goals: Any | None = None) -> None:
+        """Start slot `slot`'s episode over from given poses [R, 3] (x, y, yaw) and, optionally,
+        goals [R, 2], instead of drawn ones: for scripted scenarios and tests. The observation
+        is refreshed; call before the next `step`. Poses are not checked for overlap."""
+        poses = np.asarray(poses, dtype=np.float64).reshape(self.num_robots, 3)
+        if not np.isfinite(poses).all():
+            raise ValueError("place(): poses must be finite")
+        self._reset_world(slot)
+        self.world.place_robots(slot, poses)
+        self.prev_pose[slot] = poses
+        if goals is not None:
+            self.goal[slot] = np.asarray(goals, dtype=np.float64).reshape(self.num_robots, 2)
+        self._observe(np.array([slot]), reset=True)
+
+    def observation(self) -> TensorDictBase:
+        """The current observation (as `reset` returns it), e.g. after `place`."""
+        no = np.zeros(self.num_envs, dtype=bool)
+        return self._output(no, no, rewards=None)
 
     def render(self, index: int = 0, pixels_per_metre: int = 20) -> np.ndarray:
         """Top-down RGB image [H, W, 3] of slot `index`: walls grey, robots coloured, goals
@@ -442,8 +504,9 @@ class GiveWayEnv(EnvBase):
         scene = self.scenes[index]
         if scene is None:
             raise RuntimeError("render() before reset(): nothing to draw yet")
-        return render_scene(scene, self.world.pose[index], self.goal[index],
-                            self.cfg.goal_radius, pixels_per_metre)
+        return render_scene(
+            scene, self.world.pose[index], self.goal[index], self.cfg.goal_radius, pixels_per_metre
+        )
 
     def close(self, *, raise_if_closed: bool = True) -> None:
         if getattr(self, "world", None) is not None:

@@ -17,8 +17,10 @@ def separation_bounds(
     """The start-separation range clamped to what fits; an impossible lower bound is an error."""
     lo, hi = separation
     if lo > hi or lo < 0:
-        raise ValueError(f"env.start_separation must be [low, high] with 0 <= low <= high, got "
-                         f"{list(separation)}")
+        raise ValueError(
+            f"env.start_separation must be [low, high] with 0 <= low <= high, got "
+            f"{list(separation)}"
+        )
     if num_robots < 2:
         return lo, hi
     half = ROBOT_HALF[1] * np.cos(heading_noise) + ROBOT_HALF[0] * np.sin(min(heading_noise, 1.57))

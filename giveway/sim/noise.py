@@ -15,8 +15,10 @@ import numpy as np
 
 def _uniform_u16(rngs: Sequence[np.random.Generator], counts: Sequence[int]) -> np.ndarray:
     """Concatenated uint16 uniform draws, `counts[i]` from generator i (raw 64-bit output)."""
-    parts = [g.bit_generator.random_raw((int(k) + 3) // 4).view(np.uint16)[:k]
-             for g, k in zip(rngs, counts, strict=True)]
+    parts = [
+        g.bit_generator.random_raw((int(k) + 3) // 4).view(np.uint16)[:k]
+        for g, k in zip(rngs, counts, strict=True)
+    ]
     return np.concatenate(parts) if parts else np.empty(0, np.uint16)
 
 

@@ -120,7 +120,8 @@ class OccupancyMapper:
         inside &= np.abs(y_r + y_c) <= ROBOT_HALF[1]
         rows = row_c[..., None] + self._win  # [w, P, K]
         cols = col_c[..., None] + self._win
-        inside &= ((rows >= 0) & (rows < m))[..., :, None] & ((cols >= 0) & (cols < m))[..., None, :]
+        row_ok, col_ok = (rows >= 0) & (rows < m), (cols >= 0) & (cols < m)
+        inside &= row_ok[..., :, None] & col_ok[..., None, :]
         wi, pi, ri, ci = np.nonzero(inside)
         occ[wi, obs[pi], rows[wi, pi, ri], cols[wi, pi, ci]] = 1
 

@@ -131,7 +131,9 @@ class BatchedWorld:
         else:
             for b, (_, _, (x, y)) in zip(bodies, items, strict=True):
                 p.resetBasePositionAndOrientation(
-                    b, [x, y + self.origin_y[world], WALL_HEIGHT / 2], [0, 0, 0, 1],
+                    b,
+                    [x, y + self.origin_y[world], WALL_HEIGHT / 2],
+                    [0, 0, 0, 1],
                     physicsClientId=c,
                 )
         self._scenes[world] = scene

@@ -1,0 +1,7 @@
+# Training default: "intermittent visibility", occupied cells drop out each step.
+name: train
+dropout: 0.05
+false_positive: 0.0
+pose_std: [0.0, 0.0]
+action_scale: [1.0, 1.0]
+latency_steps: 0

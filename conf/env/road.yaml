@@ -1,0 +1,26 @@
+# The field test of SPEC section 1: a road_width road whose edges are obstacles (mapped
+# grass) and two bollards (radius 0.15 m) leaving gap_width between their surfaces.
+defaults:
+  - noise: train
+  - _self_
+
+layout: road
+num_envs: 16
+num_robots: 2
+tunnel_width: 4.5
+road_width: 3.0
+wall_thickness: 0.3
+gap_width: 0.85
+gap_offset: 0.0
+start_distance: 4.0
+start_separation: [1.0, 3.0]
+heading_noise: 0.0
+goal_distance: 4.0
+goal_radius: 0.5
+goal_min_separation: 1.5
+corridor_margin: 3.0
+episode_seconds: 40.0
+control_hz: 10.0
+physics_substeps: 2
+friction: 0.1
+privileged_info: true

@@ -1,0 +1,1 @@
+"""The physical world: geometry, PyBullet worlds, occupancy maps, noise. No TorchRL here."""

@@ -1,0 +1,69 @@
+import os
+import subprocess
+import sys
+
+import pytest
+from hydra import compose, initialize_config_dir
+
+from giveway.env import GiveWayEnv
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+CONF = os.path.join(ROOT, "conf")
+
+
+def cfg(*overrides):
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        return compose("config", overrides=list(overrides))
+
+
+def test_defaults_are_the_spec():
+    c = cfg()
+    assert c.env.layout == "tunnel" and c.env.tunnel_width == 4.5 and c.env.gap_width == 0.85
+    assert c.env.noise.name == "train" and c.env.noise.dropout == 0.05
+    assert c.reward.delay == 1.0 and c.reward.collision_scale == 0.3 and c.reward.goal == 1000
+    env = GiveWayEnv.from_config(c.env, c.reward, num_envs=2)
+    assert env.cfg.noise.dropout == 0.05 and env.reward_cfg.goal == 1000.0
+    env.close()
+
+
+def test_groups_and_field_overrides_compose():
+    c = cfg(
+        "env=road",
+        "env/noise=noisy",
+        "env.gap_width=1.0",
+        "env.noise.dropout=0.2",
+        "env.heading_noise=0.3",
+    )
+    env = GiveWayEnv.from_config(c.env, c.reward, num_envs=2)
+    env.reset()
+    assert env.scenes[0].layout == "road" and env.scenes[0].gap_width == 1.0
+    assert env.cfg.noise.dropout == 0.2 and env.cfg.noise.latency_steps == 1
+    assert env.cfg.noise.pose_std == [0.03, 0.02] and env.cfg.heading_noise == 0.3
+    env.close()
+
+
+def test_misspelt_or_ill_typed_fields_fail_at_start_up():
+    with pytest.raises(ValueError, match=r"env\.gap_widht"):
+        GiveWayEnv.from_config(cfg("+env.gap_widht=1.0").env)
+    with pytest.raises(ValueError, match=r"env\.noise\.dropout"):
+        GiveWayEnv.from_config(cfg("env.noise.dropout=lots").env)
+
+
+def test_rollout_entry_point_runs_from_hydra(tmp_path):
+    out = tmp_path / "frame.png"
+    r = subprocess.run(
+        [
+            sys.executable,
+            "experiments/rollout.py",
+            "rollout.episodes=1",
+            "env.episode_seconds=1.0",
+            f"rollout.out={out}",
+            "env=road",
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "episode 0: 10 steps" in r.stdout and out.exists()

@@ -1,0 +1,324 @@
+import gc
+import os
+
+import numpy as np
+import pybullet as p
+import pytest
+import torch
+from torchrl.envs.utils import check_env_specs
+
+from giveway.env import GiveWayEnv, make_slot_params
+
+
+def act(env, td, actions):
+    """Step with actions [num_envs, num_robots, 2]; returns the 'next' tensordict."""
+    td = td.clone(False)
+    td.set(
+        ("agents", "action"),
+        torch.as_tensor(actions, dtype=torch.float32).reshape(env.num_envs, env.num_robots, 2),
+    )
+    return env.step(td)["next"]
+
+
+@pytest.mark.parametrize("num_envs", [1, 8])
+@pytest.mark.parametrize("num_robots", [1, 2, 3])
+def test_specs(num_envs, num_robots):
+    env = GiveWayEnv(num_envs=num_envs, num_robots=num_robots, seed=0)
+    check_env_specs(env)
+    td = env.reset()
+    obs = td["agents", "observation"]
+    assert obs["state"].shape == (num_envs, num_robots, 6)
+    assert obs["occupancy"].shape == (num_envs, num_robots, 80, 80)
+    assert obs["occupancy"].dtype == torch.uint8
+    assert env.full_action_spec["agents", "action"].shape == (num_envs, num_robots, 2)
+    assert torch.allclose(env.full_action_spec["agents", "action"].space.high, torch.tensor(0.75))
+    assert env.full_reward_spec["agents", "reward"].shape == (num_envs, num_robots, 1)
+    assert env.full_done_spec["agents", "terminated"].shape == (num_envs, num_robots, 1)
+    assert env.full_done_spec["done"].shape == (num_envs, 1)
+    env.close()
+
+
+def test_keyword_construction_and_config_overrides():
+    env = GiveWayEnv(num_envs=4, num_robots=2, gap_width=0.85, seed=0)
+    assert env.batch_size == torch.Size([4]) and env.cfg.gap_width == 0.85
+    env.close()
+    env = GiveWayEnv(config={"layout": "road", "gap_width": 1.0}, num_envs=2)
+    env.reset()
+    assert env.cfg.road_width == 3.0 and env.scenes[0].layout == "road"
+    assert env.scenes[0].corridor_width == 3.0
+    env.close()
+
+
+def test_robot_robot_collision_terminates(quiet_env):
+    env = quiet_env(num_robots=2)
+    td = env.reset()
+    env.place(0, [[-4.0, 0.6, -np.pi / 2], [-4.0, -0.6, np.pi / 2]])
+    td = env.observation()
+    for _ in range(10):
+        nxt = act(env, td, [[[0.5, 0.0], [0.5, 0.0]]])
+        td = nxt
+        if nxt["done"].item():
+            break
+    assert nxt["terminated"].item() and nxt["info", "robot_collision"].item()
+    assert nxt["agents", "terminated"].all() and not nxt["info", "success"].item()
+
+
+def test_one_robot_on_a_wall_goes_on_both_on_walls_terminates(quiet_env):
+    env = quiet_env(num_robots=2)
+    env.reset()
+    env.place(0, [[-4.0, 1.6, np.pi / 2], [-4.0, -1.6, 0.0]])
+    td = env.observation()
+    pushed = 0.0
+    for _ in range(15):  # robot 0 drives into the left wall, robot 1 stands
+        td = act(env, td, [[[0.75, 0.0], [0.0, 0.0]]])
+        assert not td["done"].item()
+        pushed += float(td["agents", "info", "obstacle_contact"][0, 0])
+    assert pushed > 0 and td["info", "obstacle_contact"].item()
+    # the wall contact costs collision_scale x delay x dt on top of the delay
+    assert td["agents", "reward"][0, 0].item() == pytest.approx(-0.1 * 1.3, abs=1e-6)
+    assert td["agents", "reward"][0, 1].item() == pytest.approx(-0.1, abs=1e-6)
+    env.place(0, [[-4.0, 1.6, np.pi / 2], [-4.0, -1.6, -np.pi / 2]])
+    td = env.observation()
+    for _ in range(15):
+        td = act(env, td, [[[0.75, 0.0], [0.75, 0.0]]])
+        if td["done"].item():
+            break
+    assert td["terminated"].item() and not td["info", "robot_collision"].item()
+
+
+def test_goal_reaching_reward_and_parking(quiet_env):
+    env = quiet_env(num_robots=2)
+    env.reset()
+    env.place(0, [[2.5, 1.0, 0.0], [-4.0, -1.0, 0.0]], goals=[[4.0, 1.0], [4.0, -1.5]])
+    td = env.observation()
+    rewards = []
+    for _ in range(20):
+        td = act(env, td, [[[0.75, 0.0], [0.0, 0.0]]])
+        rewards.append(td["agents", "reward"][0, 0].item())
+        if td["agents", "info", "reached_goal"][0, 0]:
+            break
+    # 1.0 m to go at 0.075 m a step: inside 0.5 m of the goal after 14 steps
+    assert len(rewards) == 14
+    assert rewards[-1] == pytest.approx(1000 - 0.1, abs=1e-4)
+    assert td["agents", "info", "time_to_goal"][0, 0].item() == pytest.approx(1.4, abs=1e-5)
+    assert not td["done"].item()  # the other robot is still driving
+    parked = td["agents", "info", "pose"][0, 0].clone()
+    for _ in range(5):  # commands to a parked robot are ignored; it earns nothing more
+        td = act(env, td, [[[0.75, 0.5], [0.0, 0.0]]])
+        assert td["agents", "reward"][0, 0].item() == 0.0
+    assert torch.allclose(td["agents", "info", "pose"][0, 0], parked)
+
+
+def test_all_reached_is_success(quiet_env):
+    env = quiet_env(num_robots=1)
+    env.reset()
+    env.place(0, [[3.0, 0.0, 0.0]], goals=[[4.0, 0.0]])
+    td = env.observation()
+    for _ in range(10):
+        td = act(env, td, [[[0.75, 0.0]]])
+        if td["done"].item():
+            break
+    assert td["terminated"].item() and td["info", "success"].item()
+
+
+def test_truncation_at_the_time_limit(quiet_env):
+    env = quiet_env(num_robots=1, episode_seconds=1.0)
+    td = env.reset()
+    for i in range(10):
+        td = act(env, td, [[[0.0, 0.0]]])
+        assert td["done"].item() == (i == 9)
+    assert td["truncated"].item() and not td["terminated"].item()
+    assert td["info", "time"].item() == pytest.approx(1.0)
+
+
+def test_crossing_goals():
+    env = GiveWayEnv(num_envs=8, num_robots=2, seed=3)
+    for _ in range(5):
+        td = env.reset()
+        pose = td["agents", "info", "pose"]
+        goal = td["agents", "info", "goal"]
+        left = pose[..., 1].argmax(-1)
+        idx = torch.arange(8)
+        assert (goal[idx, left, 1] < goal[idx, 1 - left, 1]).all()
+    env.close()
+
+
+def test_out_of_range_actions_are_clipped(quiet_env):
+    env = quiet_env(num_robots=1)
+    env.reset()
+    env.place(0, [[-4.0, 0.0, 0.0]], goals=[[4.0, 0.0]])
+    td = act(env, env.observation(), [[[5.0, -9.0]]])
+    v, w = td["agents", "info", "velocity"][0, 0].tolist()
+    assert v == pytest.approx(0.75, abs=1e-3) and w == pytest.approx(-0.75, abs=1e-3)
+    state = td["agents", "observation", "state"][0, 0]
+    assert state[0].item() == pytest.approx(-0.75, abs=1e-3)  # [w, v, roll, pitch, gx, gy]
+    assert state[1].item() == pytest.approx(0.75, abs=1e-3)
+
+
+def test_goal_in_the_robot_frame(quiet_env):
+    env = quiet_env(num_robots=1)
+    env.reset()
+    env.place(0, [[-4.0, 0.0, np.pi / 2]], goals=[[4.0, 1.0]])
+    state = env.observation()["agents", "observation", "state"][0, 0]
+    # facing +y: the goal (8 m ahead in x, 1 m left in y) is 1 m forward and 8 m to the right
+    assert state[4].item() == pytest.approx(1.0, abs=1e-5)
+    assert state[5].item() == pytest.approx(-8.0, abs=1e-5)
+
+
+@pytest.mark.parametrize(
+    "kw, field",
+    [
+        ({"gap_width": 4.6}, "env.gap_width"),
+        ({"gap_width": 0.0}, "env.gap_width"),
+        ({"gap_width": -0.3}, "env.gap_width"),
+        ({"layout": "maze"}, "env.layout"),
+        ({"start_separation": [3.9, 4.0]}, "env.start_separation"),
+        ({"layout": "road", "start_separation": [2.5, 3.0]}, "env.start_separation"),
+    ],
+)
+def test_bad_config_names_the_field(kw, field):
+    with pytest.raises(ValueError, match=field.replace(".", r"\.")):
+        GiveWayEnv(num_envs=1, **kw)
+
+
+def test_unknown_or_ill_typed_config_field():
+    with pytest.raises(ValueError, match="gap_widht"):
+        GiveWayEnv(config={"gap_widht": 1.0})
+    with pytest.raises(ValueError, match="env.num_robots"):
+        GiveWayEnv(config={"num_robots": "two"})
+
+
+def test_upper_start_separation_is_clamped_not_refused():
+    env = GiveWayEnv(num_envs=4, config={"layout": "road", "start_separation": [1.0, 9.0]})
+    td = env.reset()
+    y = td["agents", "info", "pose"][..., 1]
+    assert ((y.abs() + 0.39) <= 1.5 - 0.1 + 1e-4).all()
+    env.close()
+
+
+def test_non_finite_actions_are_refused():
+    env = GiveWayEnv(num_envs=2, num_robots=2)
+    td = env.reset()
+    bad = torch.zeros(2, 2, 2)
+    bad[1, 0, 1] = float("nan")
+    with pytest.raises(ValueError, match=r"\('agents', 'action'\).*non-finite"):
+        act(env, td, bad)
+    env.close()
+
+
+def test_gap_changes_per_slot_between_episodes():
+    env = GiveWayEnv(num_envs=3, num_robots=2, gap_width=0.85, seed=0)
+    td = env.reset()
+    env.set_slot_params(slots=[1], gap_width=1.5)
+    # takes effect at that slot's next reset, not mid-episode
+    td = act(env, td, torch.zeros(3, 2, 2))
+    assert td["info", "gap_width"].squeeze(-1).tolist() == pytest.approx([0.85, 0.85, 0.85])
+    reset = torch.tensor([[False], [True], [False]])
+    td = env.reset(td.set("_reset", reset))
+    assert td["info", "gap_width"].squeeze(-1).tolist() == pytest.approx([0.85, 1.5, 0.85])
+    assert env.scenes[1].gap_width == 1.5 and env.scenes[0].gap_width == 0.85
+    # the new opening is in the world bitmap the maps are read from
+    ix = int((0.0 - env.mapper.x0) / env.mapper.res)
+    iy = int((0.6 - env.mapper.y0) / env.mapper.res)  # 0.6 m: wall at 0.85, free at 1.5
+    assert env.mapper.bitmap[0, ix, iy] == 1 and env.mapper.bitmap[1, ix, iy] == 0
+    with pytest.raises(ValueError, match="env.gap_width"):
+        env.set_slot_params(gap_width=0.0)
+    with pytest.raises(KeyError, match="unknown slot parameter"):
+        env.set_slot_params(gap=1.0)
+    env.close()
+
+
+def _make_env(params):
+    return GiveWayEnv(num_envs=2, num_robots=2, seed=0, episode_seconds=0.5, slot_params=params)
+
+
+def test_gap_and_noise_change_inside_collector_workers():
+    from functools import partial
+
+    from torchrl.collectors import MultiSyncCollector
+    from torchrl.envs.utils import RandomPolicy
+
+    from giveway.config import EnvConfig
+
+    params = make_slot_params(2, EnvConfig(gap_width=0.85))
+    spec = GiveWayEnv(num_envs=2, num_robots=2).full_action_spec
+    collector = MultiSyncCollector(
+        [partial(_make_env, params)] * 2,
+        RandomPolicy(spec),
+        frames_per_batch=40,
+        total_frames=-1,
+    )
+    batches = iter(collector)
+    first = next(batches)
+    assert torch.allclose(first["next", "info", "gap_width"], torch.tensor(0.85))
+    params["gap_width"][:] = torch.tensor([1.2, 1.7], dtype=torch.float64)
+    params["dropout"][:] = 0.0
+    seen = set()
+    for _ in range(3):
+        batch = next(batches)
+        seen |= {round(g, 3) for g in batch["next", "info", "gap_width"].flatten().tolist()}
+    collector.shutdown()
+    assert {1.2, 1.7} <= seen
+
+
+def test_same_seed_same_episode_bit_for_bit():
+    def run(seed):
+        env = GiveWayEnv(num_envs=3, num_robots=2, seed=seed)  # training noise on
+        gen = torch.Generator().manual_seed(0)
+        td = env.reset()
+        out = [td.select(("agents", "observation"), ("agents", "info")).clone()]
+        for _ in range(30):
+            a = torch.rand(3, 2, 2, generator=gen) * 1.5 - 0.75
+            td = act(env, td, a)
+            out.append(td.select(("agents", "observation"), ("agents", "info")).clone())
+        env.close()
+        return torch.stack(out)
+
+    a, b, c = run(7), run(7), run(8)
+    for key in a.keys(True, True):  # bit for bit (NaN where time_to_goal is not reached yet)
+        torch.testing.assert_close(a[key], b[key], rtol=0, atol=0, equal_nan=True)
+    assert not torch.equal(a["agents", "info", "pose"][0], c["agents", "info", "pose"][0])
+
+
+def test_render_shows_walls_robots_and_goals(quiet_env):
+    env = quiet_env(num_robots=2)
+    env.reset()
+    env.place(0, [[-4.0, 1.0, 0.0], [-4.0, -1.0, 0.0]], goals=[[4.0, -1.0], [4.0, 1.0]])
+    img = env.render(0, pixels_per_metre=20)
+    h, w, _ = img.shape
+    assert img.dtype == np.uint8 and img.shape[2] == 3
+
+    def px(x, y):  # world metres -> pixel, x right, y up
+        col = int((x - (env.x_min - 0.3 - 0.5)) * 20)
+        row = int(((env.cfg.corridor_width / 2 + 0.3 + 0.5) - y) * 20)
+        return img[row, col]
+
+    assert tuple(px(0.0, 1.5)) == (90, 90, 90)  # gap wall
+    assert tuple(px(0.0, 0.0)) == (255, 255, 255)  # the opening
+    assert tuple(px(-4.2, 1.0)) == (31, 119, 180)  # robot 0 (rear half)
+    assert tuple(px(-4.2, -1.0)) == (255, 127, 14)  # robot 1
+    ring = [tuple(px(4.0 + dx, -1.5 + dy)) for dx in (-0.05, 0, 0.05) for dy in (-0.05, 0, 0.05)]
+    assert (31, 119, 180) in ring  # robot 0's goal ring, 0.5 m below its goal
+    assert tuple(px(-6.0, 0.0)) == (255, 255, 255)
+
+
+def test_close_releases_pybullet_and_resets_do_not_leak():
+    env = GiveWayEnv(num_envs=2, num_robots=2)
+    cid = env.world._cid
+    for _ in range(100):
+        env.reset()
+    gc.collect()
+    before = _rss_mb()
+    for i in range(1000):
+        env.set_slot_params(gap_width=0.85 + 0.1 * (i % 5))
+        env.reset()
+    gc.collect()
+    assert _rss_mb() - before < 20
+    env.close()
+    assert not p.isConnected(cid)
+
+
+def _rss_mb() -> float:
+    with open(f"/proc/{os.getpid()}/status") as f:
+        line = next(line for line in f if line.startswith("VmRSS"))
+    return int(line.split()[1]) / 1024
