@@ -2,9 +2,10 @@
 
 One process, one torch thread. One env-step = every robot of one env advanced 0.1 s, full
 observations included (the 6-float state and the 80 x 80 occupancy map of each robot).
-VMAS's `give_way` scenario (the nearest public peer, `pip install -e .[bench]`) runs through
-TorchRL's `VmasEnv` and the same collector at the same batch sizes. Prints one JSON object
-a line; `make bench` writes them to results/bench_env.jsonl.
+Each figure is the median of interleaved rounds. VMAS's `give_way` scenario (the nearest
+public peer, `pip install -e .[bench]`) runs through TorchRL's `VmasEnv` and the same
+collector at the same batch sizes. Prints one JSON object a line; `make bench` writes them
+to results/bench_env.jsonl.
 
     python experiments/bench_env.py [--num-envs 1 16 64] [--seconds 4]
 """
@@ -12,9 +13,11 @@ a line; `make bench` writes them to results/bench_env.jsonl.
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import os
 import platform
+import statistics
 import sys
 import time
 from collections.abc import Callable
@@ -80,6 +83,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--num-envs", type=int, nargs="+", default=[1, 16, 64])
     ap.add_argument("--seconds", type=float, default=4.0)
+    ap.add_argument("--rounds", type=int, default=3, help="interleaved repeats; median kept")
     ap.add_argument("--no-vmas", action="store_true")
     args = ap.parse_args()
     torch.set_num_threads(1)
@@ -89,20 +93,22 @@ def main() -> None:
         ("giveway", {"privileged_info": True}, giveway(True)),
     ]
     if not args.no_vmas:
-        try:
-            import vmas as _  # noqa: F401
-
+        if importlib.util.find_spec("vmas") is not None:
             impls.append(("vmas", {"scenario": "give_way"}, vmas))
-        except ImportError:
+        else:
             print(json.dumps({"impl": "vmas", "skipped": "vmas not installed ([bench] extra)"}))
     for n in args.num_envs:
-        for name, extra, make in impls:
-            rate = measure(make, n, args.seconds)
+        rates: list[list[float]] = [[] for _ in impls]
+        for _ in range(args.rounds):  # interleaved, so load changes hit every impl alike
+            for i, (_, _, make) in enumerate(impls):
+                rates[i].append(measure(make, n, args.seconds))
+        for (name, extra, _), runs in zip(impls, rates, strict=True):
             row = {
                 "impl": name,
                 "num_envs": n,
-                "env_steps_per_s": round(rate, 1),
+                "env_steps_per_s": round(statistics.median(runs), 1),
                 **extra,
+                "rounds": [round(r, 1) for r in runs],
                 "machine": where,
             }
             print(json.dumps(row), flush=True)

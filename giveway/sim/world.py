@@ -74,6 +74,7 @@ class BatchedWorld:
                 )
                 self.robot_ids[e, r] = b
         self._friction = friction
+        self._id_list = self.robot_ids.ravel().tolist()
         self._static: list[list[int]] = [[] for _ in range(num_worlds)]
         self._static_shapes: dict[tuple, int] = {}
         self._scenes: list[Scene | None] = [None] * num_worlds
@@ -170,7 +171,7 @@ class BatchedWorld:
         n = self.robot_ids.size
         rr = np.zeros((n, n), dtype=bool)
         ro = np.zeros(n, dtype=bool)
-        ids = self.robot_ids.ravel().tolist()
+        ids = self._id_list
         vf, wf = v.ravel(), w.ravel()
         yaw0 = self.pose[..., 2].ravel()
         sub_dt = self.control_dt / self.substeps
@@ -201,14 +202,16 @@ class BatchedWorld:
 
     def _read_poses(self) -> None:
         c = self._cid
-        for e in range(self.num_worlds):
-            for r in range(self.num_robots):
-                pos, orn = p.getBasePositionAndOrientation(
-                    int(self.robot_ids[e, r]), physicsClientId=c
-                )
-                roll, pitch, yaw = p.getEulerFromQuaternion(orn)
-                self.pose[e, r] = (pos[0], pos[1] - self.origin_y[e], yaw)
-                self.roll_pitch[e, r] = (roll, pitch)
+        states = [p.getBasePositionAndOrientation(b, physicsClientId=c) for b in self._id_list]
+        pos = np.array([st[0] for st in states]).reshape(self.num_worlds, self.num_robots, 3)
+        qx, qy, qz, qw = np.array([st[1] for st in states]).T.reshape(
+            4, self.num_worlds, self.num_robots
+        )
+        self.pose[..., 0] = pos[..., 0]
+        self.pose[..., 1] = pos[..., 1] - self.origin_y[:, None]
+        self.pose[..., 2] = np.arctan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz))
+        self.roll_pitch[..., 0] = np.arctan2(2 * (qw * qx + qy * qz), 1 - 2 * (qx * qx + qy * qy))
+        self.roll_pitch[..., 1] = np.arcsin(np.clip(2 * (qw * qy - qz * qx), -1.0, 1.0))
 
     def close(self) -> None:
         if self._cid is not None and p.isConnected(self._cid):
