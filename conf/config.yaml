@@ -1,23 +1,35 @@
-# Root config. Groups: env (tunnel | road), env/noise (train | none | noisy).
-# Training, evaluation and their groups (model, algo, curriculum, policy, ...) build on this.
+# python experiments/train.py [group=option ...] [field=value ...]
+# Groups: env (tunnel | road), env/noise (train | none | noisy), model, algo, curriculum
+# (bootstrap_gap | gap_only | bootstrap_only | end_to_end), logger (csv | wandb | tensorboard),
+# eval; hydra/launcher (local | slurm) for multirun sweeps. Checked against
+# giveway.config.TrainConfig at start-up.
 defaults:
   - env: tunnel
+  - model: patch
+  - algo: mappo
+  - curriculum: bootstrap_gap
+  - logger: csv
+  - eval: periodic
   - _self_
 
 seed: 0
+run_dir: runs/${curriculum.name}/seed${seed}
+resume: null            # path to a checkpoint.pt: continue that run
+checkpoint_every: 10    # batches
+progress: true
+max_minutes: null       # stop (with a checkpoint) after this much wall-clock time
 
 reward:
   delay: 1.0            # per second while a robot is still driving
   collision_scale: 0.3  # extra delay fraction on each step touching an obstacle
   goal: 1000.0          # once, on arrival
 
-rollout:
-  episodes: 4
-  out: outputs/rollout.png
-
 hydra:
-  output_subdir: null
+  output_subdir: null   # no .hydra folders; the run writes its own config.yaml
+  job:
+    chdir: false        # relative paths on the command line mean what they say
   run:
     dir: .
-  job:
-    chdir: false
+  sweep:
+    dir: .
+    subdir: .

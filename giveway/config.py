@@ -96,3 +96,102 @@ def replace(cfg: T, **changes: Any) -> T:
     from dataclasses import replace as _replace
 
     return _replace(cfg, **changes)  # type: ignore[type-var]
+
+
+@dataclass
+class ModelConfig:
+    """Actor and critic networks (`conf/model/`)."""
+
+    encoder: str = "patch"  # patch (2 x stride-4 conv) | conv (3 x 5x5 stride-2)
+    map_features: int = 64
+    hidden: list[int] = field(default_factory=lambda: [256, 256])
+    init_scale: float = 0.5  # initial policy std (biased softplus)
+
+
+@dataclass
+class AlgoConfig:
+    """MAPPO from TorchRL parts (`conf/algo/`)."""
+
+    frames_per_batch: int = 4096  # env-steps x robots are `frames_per_batch * num_robots`
+    total_frames: int = 3_000_000  # env-steps
+    epochs: int = 4
+    minibatch_size: int = 1024  # samples (robot-steps) per gradient step
+    lr: float = 3e-4
+    gamma: float = 0.99
+    lmbda: float = 0.95
+    clip_epsilon: float = 0.2
+    entropy_coeff: float = 0.01
+    critic_coeff: float = 1.0
+    max_grad_norm: float = 1.0
+    value_norm: bool = True  # RunningValueNorm on the critic's targets
+    collector: str = "single"  # single | multi_sync (worker processes)
+    workers: int = 2  # for multi_sync
+    torch_threads: int = 2
+
+
+@dataclass
+class BootstrapConfig:
+    enabled: bool = True
+    k0: float = 400.0
+    k_min: float = 1.0
+    decay: float = 0.75
+
+
+@dataclass
+class GapScheduleConfig:
+    enabled: bool = True
+    start: float = 2.0
+    target: float = 0.85
+    coarse_step: float = 0.1  # while gap > coarse_until
+    coarse_until: float = 1.0
+    fine_step: float = 0.05
+
+
+@dataclass
+class CurriculumConfig:
+    """The MA_bootstrap and gap curricula (SPEC section 5, `conf/curriculum/`)."""
+
+    name: str = "bootstrap_gap"
+    scope: str = "per_env"  # per_env | global
+    advance: str = "consecutive"  # consecutive | window
+    streak: int = 5
+    window: int = 100
+    window_rate: float = 0.8
+    bootstrap: BootstrapConfig = field(default_factory=BootstrapConfig)
+    gap: GapScheduleConfig = field(default_factory=GapScheduleConfig)
+
+
+@dataclass
+class LoggerConfig:
+    backend: str = "csv"  # csv | wandb | tensorboard
+    project: str = "giveway"
+    mode: str = "offline"  # wandb mode unless the user says otherwise
+
+
+@dataclass
+class EvalConfig:
+    """The periodic deterministic evaluation at the target gap during training."""
+
+    every_batches: int = 10
+    episodes: int = 32
+    gap_width: float = 0.85
+    num_envs: int = 16
+
+
+@dataclass
+class TrainConfig:
+    """Everything `experiments/train.py` composes (`conf/config.yaml`)."""
+
+    seed: int = 0
+    run_dir: str = "runs/${curriculum.name}/seed${seed}"
+    resume: str | None = None
+    checkpoint_every: int = 10  # batches
+    progress: bool = True
+    max_minutes: float | None = None  # stop (and checkpoint) after this wall-clock time
+    env: EnvConfig = field(default_factory=EnvConfig)
+    reward: RewardConfig = field(default_factory=RewardConfig)
+    model: ModelConfig = field(default_factory=ModelConfig)
+    algo: AlgoConfig = field(default_factory=AlgoConfig)
+    curriculum: CurriculumConfig = field(default_factory=CurriculumConfig)
+    logger: LoggerConfig = field(default_factory=LoggerConfig)
+    eval: EvalConfig = field(default_factory=EvalConfig)

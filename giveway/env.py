@@ -27,6 +27,7 @@ from torchrl.data import Bounded, Composite, Unbounded
 from torchrl.envs import EnvBase
 
 from giveway.config import EnvConfig, RewardConfig, replace, structured
+from giveway.policies.prior import PriorController
 from giveway.sim.episode import sample_episode as draw_episode
 from giveway.sim.episode import separation_bounds
 from giveway.sim.geometry import LAYOUTS, Scene, footprint_corners
@@ -58,6 +59,8 @@ def make_slot_params(num_envs: int, cfg: EnvConfig) -> TensorDict:
             "false_positive": torch.full(
                 (num_envs,), cfg.noise.false_positive, dtype=torch.float64
             ),
+            # MA_bootstrap mixing weight k / k0: executed = clip(a_policy + weight * a_prior)
+            "bootstrap_weight": torch.zeros(num_envs, dtype=torch.float64),
         },
         batch_size=[num_envs],
     )
@@ -120,6 +123,7 @@ class GiveWayEnv(EnvBase):
             n, (self.x_min - 0.3, self.x_max + 0.3, -half, half), MAP_SIZE, MAP_RESOLUTION
         )
         self.scenes: list[Scene | None] = [None] * n
+        self.prior = PriorController(n, r, self.dt)
         self._alloc_state()
         self._make_specs()
         self.set_seed(seed)
@@ -210,6 +214,7 @@ class GiveWayEnv(EnvBase):
             time=Unbounded((n, 1)),  # seconds since the episode began
             robot_collision=Unbounded((n, 1), dtype=torch.bool),  # so far this episode
             obstacle_contact=Unbounded((n, 1), dtype=torch.bool),  # any robot, so far
+            all_reached=Unbounded((n, 1), dtype=torch.bool),  # every robot at its goal
             success=Unbounded((n, 1), dtype=torch.bool),  # all reached, no contact of any kind
             shape=(n,),
         )
@@ -286,6 +291,7 @@ class GiveWayEnv(EnvBase):
             goal_distance=cfg.goal_distance,
             goal_min_separation=cfg.goal_min_separation,
         )
+        self.prior.reset(e, rng)
         self.world.place_robots(e, poses)
         self.goal[e] = goals
         self.prev_pose[e] = poses
@@ -315,6 +321,10 @@ class GiveWayEnv(EnvBase):
         action = tensordict.get(("agents", "action")).detach().cpu().numpy().astype(np.float64)
         if not np.isfinite(action).all():
             raise ValueError("('agents', 'action') holds non-finite values (NaN or inf)")
+        mix = self.slot_params["bootstrap_weight"].numpy()
+        if (mix > 0).any():  # MA_bootstrap: the prior's share is part of the dynamics
+            prior = self.prior.act(self.world.pose, self.goal, self.gap, self.reached)
+            action = action + mix[:, None, None] * prior
         v = np.clip(action[..., 0], -V_MAX, V_MAX) * self.action_scale
         w = np.clip(action[..., 1], -W_MAX, W_MAX) * self.action_scale
         driving = ~self.reached
@@ -442,7 +452,8 @@ class GiveWayEnv(EnvBase):
                 "time_to_goal": t(self.time_to_goal[..., None].astype(np.float32)),
             }
         contact = self.contacted.any(1, keepdims=True)
-        success = self.reached.all(1, keepdims=True) & ~self.robot_collision[:, None] & ~contact
+        all_reached = self.reached.all(1, keepdims=True)
+        success = all_reached & ~self.robot_collision[:, None] & ~contact
         out = {
             "agents": TensorDict._new_unsafe(agents, batch_size=(n, r), device=self.device),
             "info": {
@@ -451,6 +462,7 @@ class GiveWayEnv(EnvBase):
                 "time": t((self.steps * self.dt)[:, None].astype(np.float32)),
                 "robot_collision": t(self.robot_collision[:, None].copy()),
                 "obstacle_contact": t(contact),
+                "all_reached": t(all_reached),
                 "success": t(success),
             },
             "done": done,
@@ -461,8 +473,9 @@ class GiveWayEnv(EnvBase):
 
     # --- parameters, rendering, lifecycle ------------------------------------------------
     def set_slot_params(self, slots: Any = slice(None), **values: float) -> None:
-        """Write per-slot parameters (``gap_width``, ``gap_offset``, ``dropout``,
-        ``false_positive``); they apply at each slot's next reset."""
+        """Write per-slot parameters: ``gap_width``, ``gap_offset``, ``dropout`` and
+        ``false_positive`` apply at each slot's next reset, ``bootstrap_weight`` from the next
+        step."""
         for name, val in values.items():
             if name not in self.slot_params.keys():
                 raise KeyError(

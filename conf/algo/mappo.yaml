@@ -1,0 +1,15 @@
+frames_per_batch: 4096   # env-steps a batch (each has num_robots robot-steps)
+total_frames: 3000000    # env-steps
+epochs: 4
+minibatch_size: 1024     # robot-steps a gradient step
+lr: 3.0e-4
+gamma: 0.99
+lmbda: 0.95
+clip_epsilon: 0.2
+entropy_coeff: 0.01
+critic_coeff: 1.0
+max_grad_norm: 1.0
+value_norm: true
+collector: single        # single | multi_sync
+workers: 2
+torch_threads: 2

@@ -1,0 +1,19 @@
+# The paper's method: MA_bootstrap at 2.0 m, then the gap curriculum 2.0 -> 0.85 m.
+name: bootstrap_gap
+scope: per_env          # per_env | global
+advance: consecutive    # consecutive (C reaches streak) | window (rate over the last window)
+streak: 5
+window: 100
+window_rate: 0.8
+bootstrap:
+  enabled: true
+  k0: 400.0
+  k_min: 1.0
+  decay: 0.75
+gap:
+  enabled: true
+  start: 2.0
+  target: 0.85
+  coarse_step: 0.1
+  coarse_until: 1.0
+  fine_step: 0.05

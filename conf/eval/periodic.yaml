@@ -1,0 +1,6 @@
+# Deterministic evaluation at the target gap during training (no sensor noise), so curves
+# from different ablations are comparable.
+every_batches: 10
+episodes: 32
+gap_width: 0.85
+num_envs: 16

@@ -1,0 +1,3 @@
+backend: tensorboard
+project: giveway
+mode: offline

@@ -1,0 +1,5 @@
+# Three 5x5 stride-2 convolutions: the paper-like encoder, several times slower on CPU.
+defaults:
+  - patch
+  - _self_
+encoder: conv

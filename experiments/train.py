@@ -1,0 +1,33 @@
+"""Train the give-way MAPPO policy.
+
+    python experiments/train.py                                  # the paper's bootstrap_gap
+    python experiments/train.py curriculum=gap_only seed=1
+    python experiments/train.py resume=runs/bootstrap_gap/seed0/checkpoint.pt
+    python experiments/train.py -m curriculum=bootstrap_gap,gap_only,bootstrap_only,end_to_end \
+        seed=0,1,2 hydra/launcher=local
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+import hydra
+from omegaconf import DictConfig
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from giveway.training.loop import train  # noqa: E402
+
+
+@hydra.main(version_base="1.3", config_path="../conf", config_name="config")
+def main(cfg: DictConfig) -> None:
+    try:
+        run_dir = train(cfg)
+    except (ValueError, KeyError, FileNotFoundError) as err:
+        print(f"error: {str(err).splitlines()[0]}", file=sys.stderr)
+        sys.exit(2)
+    print(f"run directory: {run_dir}")
+
+
+if __name__ == "__main__":
+    main()

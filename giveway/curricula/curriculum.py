@@ -1,0 +1,101 @@
+"""The two curricula as one collector hook: every finished episode goes, in the order it
+finished, first to the bootstrap hook, then to the gap hook, so a unit whose bootstrap ends
+on an episode starts its gap curriculum with the next one.
+
+Ablations (`conf/curriculum/`): `bootstrap_gap` (both), `gap_only`, `bootstrap_only` (gap
+fixed at the target), `end_to_end` (neither).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from tensordict import TensorDictBase
+
+from giveway.config import CurriculumConfig
+from giveway.curricula.bootstrap import BootstrapHook
+from giveway.curricula.counter import SuccessCounter
+from giveway.curricula.episodes import Episode, finished_episodes
+from giveway.curricula.gap import GapHook
+from giveway.curricula.hooks import Hook
+from giveway.curricula.slots import Slots
+
+SCOPES = ("per_env", "global")
+NAMES = ("bootstrap_gap", "gap_only", "bootstrap_only", "end_to_end")
+PHASES = ("bootstrap", "gap", "target")
+
+
+class Curriculum(Hook):
+    def __init__(self, cfg: CurriculumConfig, slots: Slots) -> None:
+        if cfg.scope not in SCOPES:
+            raise ValueError(f"curriculum.scope: unknown scope {cfg.scope!r}; known: {SCOPES}")
+        self.cfg, self.slots = cfg, slots
+        self.units = slots.size if cfg.scope == "per_env" else 1
+
+        def counter() -> SuccessCounter:
+            return SuccessCounter(self.units, cfg.advance, cfg.streak, cfg.window,
+                                  cfg.window_rate)
+
+        self.bootstrap = BootstrapHook(cfg.bootstrap, slots, self.units, counter())
+        self.gap = GapHook(cfg.gap, slots, self.units, counter(),
+                           waiting=lambda u: bool(self.bootstrap.active[u]))
+        self.episodes: list[Episode] = []  # those of the last batch, for the loop's metrics
+        self.total_episodes = 0
+
+    def unit(self, slot: int) -> int:
+        return slot if self.units > 1 else 0
+
+    def on_batch_collected(self, batch: TensorDictBase) -> None:
+        self.episodes = finished_episodes(batch)
+        for ep in self.episodes:
+            u = self.unit(ep.slot)
+            self.bootstrap.on_episode(u, ep)
+            self.gap.on_episode(u, ep)
+        self.total_episodes += len(self.episodes)
+
+    @property
+    def phase(self) -> np.ndarray:
+        """Per unit: 0 bootstrap, 1 gap curriculum, 2 at the target gap."""
+        return np.where(self.bootstrap.active, 0, np.where(self.gap.at_target, 2, 1))
+
+    @property
+    def done(self) -> bool:
+        """Every unit has finished its curricula (bootstrap over, gap at the target)."""
+        return bool((self.phase == 2).all())
+
+    def log(self) -> dict[str, float]:
+        k, gap, phase = self.bootstrap.k, self.gap.gap, self.phase
+        c = np.maximum(self.bootstrap.counter.count, self.gap.counter.count)
+        out = {
+            "curriculum/k_mean": float(k.mean()), "curriculum/k_min": float(k.min()),
+            "curriculum/k_max": float(k.max()),
+            "curriculum/gap_mean": float(gap.mean()), "curriculum/gap_min": float(gap.min()),
+            "curriculum/gap_max": float(gap.max()),
+            "curriculum/C_mean": float(c.mean()), "curriculum/C_max": float(c.max()),
+            "curriculum/phase_min": float(phase.min()), "curriculum/phase_mean": float(phase.mean()),
+        }
+        for i, name in enumerate(PHASES):
+            out[f"curriculum/share_{name}"] = float((phase == i).mean())
+        return out
+
+    def state_dict(self) -> dict[str, Any]:
+        return {"name": self.cfg.name, "scope": self.cfg.scope, "units": self.units,
+                "bootstrap": self.bootstrap.state_dict(), "gap": self.gap.state_dict(),
+                "total_episodes": self.total_episodes}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        if state["units"] != self.units or state["scope"] != self.cfg.scope:
+            raise ValueError(
+                f"checkpoint curriculum has {state['units']} {state['scope']} units; this run "
+                f"has {self.units} {self.cfg.scope} (env.num_envs / curriculum.scope differ)"
+            )
+        self.bootstrap.load_state_dict(state["bootstrap"])
+        self.gap.load_state_dict(state["gap"])
+        self.total_episodes = int(state.get("total_episodes", 0))
+
+
+def make_curriculum(cfg: CurriculumConfig, slots: Slots) -> Curriculum:
+    if cfg.name not in NAMES:
+        raise ValueError(f"curriculum: unknown curriculum {cfg.name!r}; known: {list(NAMES)}")
+    return Curriculum(cfg, slots)

@@ -1,0 +1,46 @@
+"""Episodes that finished in a collected batch, in the order they finished."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from tensordict import TensorDictBase
+
+
+@dataclass(frozen=True)
+class Episode:
+    slot: int  # global env slot (see `Slots`)
+    step: int  # index within the batch's time dimension at which it finished
+    curriculum_success: bool  # every robot reached its goal, no robot-robot collision
+    success: bool  # ... and no obstacle contact (the SPEC's episode success)
+    robot_collision: bool
+    obstacle_contact: bool
+    timeout: bool
+    seconds: float  # episode length
+
+
+def finished_episodes(batch: TensorDictBase) -> list[Episode]:
+    """Every episode ending in `batch` ([..., T]: leading dims are slots, last is time),
+    ordered by finishing step, then slot."""
+    nxt = batch.get("next")
+    done = nxt.get("done").reshape(-1, batch.shape[-1])
+    slot, step = torch.nonzero(done, as_tuple=True)
+    if slot.numel() == 0:
+        return []
+    order = torch.argsort(step * done.shape[0] + slot)
+    slot, step = slot[order], step[order]
+
+    def pick(key: tuple[str, ...]) -> list:
+        return nxt.get(key).reshape(done.shape[0], done.shape[1], -1)[slot, step, 0].tolist()
+
+    reached, collided = pick(("info", "all_reached")), pick(("info", "robot_collision"))
+    contact, success = pick(("info", "obstacle_contact")), pick(("info", "success"))
+    trunc, secs = pick(("truncated",)), pick(("info", "time"))
+    return [
+        Episode(int(s), int(t), bool(r and not c), bool(ok), bool(c), bool(o), bool(tr), float(sec))
+        for s, t, r, c, o, ok, tr, sec in zip(
+            slot.tolist(), step.tolist(), reached, collided, contact, success, trunc, secs,
+            strict=True,
+        )
+    ]

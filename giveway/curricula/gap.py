@@ -1,0 +1,71 @@
+"""The gap curriculum: 2.0 -> 1.0 m by 0.1, then -> 0.85 m by 0.05 (SPEC section 5).
+
+A unit's gap curriculum runs once its bootstrap is over (or from the start without one);
+each time the success rule fires the gap narrows one step. The new width reaches the env
+through the `gap_width` slot parameter and applies at each slot's next reset.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from giveway.config import GapScheduleConfig
+from giveway.curricula.counter import SuccessCounter
+from giveway.curricula.episodes import Episode
+from giveway.curricula.slots import Slots
+
+
+def gap_schedule(cfg: GapScheduleConfig) -> list[float]:
+    """Every width the curriculum visits, from `start` to `target` inclusive."""
+    gaps = [round(cfg.start, 6)]
+    while gaps[-1] > cfg.target + 1e-9:
+        step = cfg.coarse_step if gaps[-1] > cfg.coarse_until + 1e-9 else cfg.fine_step
+        gaps.append(round(max(cfg.target, gaps[-1] - step), 6))
+    return gaps
+
+
+class GapHook:
+    name = "gap"
+
+    def __init__(self, cfg: GapScheduleConfig, slots: Slots, units: int,
+                 counter: SuccessCounter, waiting: Callable[[int], bool] | None = None) -> None:
+        if cfg.target <= 0 or cfg.start < cfg.target:
+            raise ValueError("curriculum.gap needs 0 < target <= start")
+        self.cfg, self.slots, self.counter, self.units = cfg, slots, counter, units
+        self.schedule = gap_schedule(cfg) if cfg.enabled else [cfg.target]
+        self.level = np.zeros(units, dtype=np.int64)  # index into the schedule
+        self.waiting = waiting or (lambda unit: False)  # e.g. bootstrap still running
+        self._write()
+
+    @property
+    def gap(self) -> np.ndarray:
+        return np.asarray(self.schedule)[self.level]
+
+    @property
+    def at_target(self) -> np.ndarray:
+        return self.level == len(self.schedule) - 1
+
+    def _write(self, unit: int | None = None) -> None:
+        if unit is None:
+            self.slots.set("gap_width", np.repeat(self.gap, self.slots.size // self.units))
+        else:
+            slots = None if self.units == 1 else np.array([unit])
+            self.slots.set("gap_width", self.gap[unit], slots)
+
+    def on_episode(self, unit: int, ep: Episode) -> None:
+        if self.at_target[unit] or self.waiting(unit):
+            return
+        if self.counter.update(unit, ep.curriculum_success):
+            self.level[unit] += 1
+            self._write(unit)
+
+    def state_dict(self) -> dict[str, Any]:
+        return {"level": self.level.tolist(), "counter": self.counter.state_dict()}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.level = np.asarray(state["level"], dtype=np.int64)
+        self.counter.load_state_dict(state["counter"])
+        self._write()

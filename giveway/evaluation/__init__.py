@@ -1,0 +1,1 @@
+"""Trials, metrics, scenarios and plots. Uses the env and policies, never training."""

@@ -1,0 +1,1 @@
+"""Everything that acts: the learned actor / critic and the scripted controllers."""

@@ -1,0 +1,114 @@
+"""The learned actor and centralised critic (the paper's Fig. 2), from TorchRL parts.
+
+Each robot's 80 x 80 map goes through a small CNN to 64 features and is joined with its
+6-float state. The actor is shared by all robots and sees only its own robot's features
+(decentralised); the critic sees every robot's features (centralised, MultiAgentMLP with
+`centralized=True`). Parameters are shared across robots.
+
+Encoder cost decides throughput on 2 CPU cores (LEARNING.md): the default `patch` encoder
+is two stride-4 convolutions (80 -> 20 -> 5), several times cheaper than the 3-layer
+stride-2 `conv` encoder, which stays available as `model.encoder=conv`.
+"""
+
+from __future__ import annotations
+
+import torch
+from tensordict.nn import TensorDictModule, TensorDictSequential
+from torch import nn
+from torchrl.data import Composite
+from torchrl.modules import MultiAgentMLP, NormalParamExtractor, ProbabilisticActor, TanhNormal
+
+from giveway.config import ModelConfig
+
+# Fixed input scaling of the state [w, v, roll, pitch, goal x, goal y]: unit-ish ranges.
+STATE_SCALE = torch.tensor([1 / 0.75, 1 / 0.75, 1.0, 1.0, 1 / 5.0, 1 / 5.0])
+ENCODERS = ("patch", "conv")
+
+
+class OccupancyEncoder(nn.Module):
+    """[..., 80, 80] uint8 occupancy -> [..., features] float."""
+
+    def __init__(self, kind: str = "patch", features: int = 64, map_size: int = 80) -> None:
+        super().__init__()
+        if kind not in ENCODERS:
+            raise ValueError(f"model.encoder: unknown encoder {kind!r}; known: {list(ENCODERS)}")
+        if kind == "patch":
+            layers = [nn.Conv2d(1, 16, 4, stride=4), nn.ReLU(), nn.Conv2d(16, 32, 4, stride=4),
+                      nn.ReLU()]
+        else:
+            layers = [nn.Conv2d(1, 16, 5, stride=2, padding=2), nn.ReLU(),
+                      nn.Conv2d(16, 32, 5, stride=2, padding=2), nn.ReLU(),
+                      nn.Conv2d(32, 32, 5, stride=2, padding=2), nn.ReLU()]
+        self.conv = nn.Sequential(*layers, nn.Flatten())
+        with torch.no_grad():
+            flat = self.conv(torch.zeros(1, 1, map_size, map_size)).shape[-1]
+        self.head = nn.Sequential(nn.Linear(flat, features), nn.ReLU())
+
+    def forward(self, occupancy: torch.Tensor) -> torch.Tensor:
+        lead = occupancy.shape[:-2]
+        x = occupancy.reshape(-1, 1, *occupancy.shape[-2:]).to(torch.float32)
+        return self.head(self.conv(x)).reshape(*lead, -1)
+
+
+class AgentFeatures(nn.Module):
+    """(state [..., 6], occupancy [..., 80, 80]) -> [..., 6 + features], per robot."""
+
+    def __init__(self, cfg: ModelConfig) -> None:
+        super().__init__()
+        self.encoder = OccupancyEncoder(cfg.encoder, cfg.map_features)
+        self.register_buffer("scale", STATE_SCALE.clone())
+
+    def forward(self, state: torch.Tensor, occupancy: torch.Tensor) -> torch.Tensor:
+        return torch.cat([state * self.scale, self.encoder(occupancy)], dim=-1)
+
+
+OBS_KEYS = [("agents", "observation", "state"), ("agents", "observation", "occupancy")]
+
+
+def make_actor(cfg: ModelConfig, action_spec: Composite, num_robots: int) -> ProbabilisticActor:
+    """Decentralised shared actor: TanhNormal over (v, w) within the action bounds."""
+    feat = TensorDictModule(AgentFeatures(cfg), in_keys=OBS_KEYS, out_keys=[("agents", "pfeat")])
+    head = MultiAgentMLP(
+        n_agent_inputs=6 + cfg.map_features,
+        n_agent_outputs=4,
+        n_agents=num_robots,
+        centralized=False,
+        share_params=True,
+        depth=len(cfg.hidden),
+        num_cells=cfg.hidden[0],
+        activation_class=nn.Tanh,
+    )
+    params = TensorDictModule(
+        nn.Sequential(head, NormalParamExtractor(scale_mapping=f"biased_softplus_{cfg.init_scale}")),
+        in_keys=[("agents", "pfeat")],
+        out_keys=[("agents", "loc"), ("agents", "scale")],
+    )
+    spec = action_spec["agents", "action"]
+    return ProbabilisticActor(
+        TensorDictSequential(feat, params),
+        in_keys=[("agents", "loc"), ("agents", "scale")],
+        out_keys=[("agents", "action")],
+        spec=action_spec,
+        distribution_class=TanhNormal,
+        distribution_kwargs={"low": spec.space.low[0, 0], "high": spec.space.high[0, 0]},
+        return_log_prob=True,
+        log_prob_key=("agents", "action_log_prob"),
+    )
+
+
+def make_critic(cfg: ModelConfig, num_robots: int) -> TensorDictSequential:
+    """Centralised critic: every robot's features in, one value per robot out."""
+    feat = TensorDictModule(AgentFeatures(cfg), in_keys=OBS_KEYS, out_keys=[("agents", "vfeat")])
+    head = MultiAgentMLP(
+        n_agent_inputs=6 + cfg.map_features,
+        n_agent_outputs=1,
+        n_agents=num_robots,
+        centralized=True,
+        share_params=True,
+        depth=len(cfg.hidden),
+        num_cells=cfg.hidden[0],
+        activation_class=nn.Tanh,
+    )
+    value = TensorDictModule(head, in_keys=[("agents", "vfeat")],
+                             out_keys=[("agents", "state_value")])
+    return TensorDictSequential(feat, value)

@@ -1,0 +1,97 @@
+"""The scripted prior of SPEC section 5: the bootstrap teacher, and a baseline on its own.
+
+Each robot tracks waypoint 1 (on the gap's centre line 1.5 m before the wall), waypoint 2
+(1.5 m after it), then its goal. It sees other robots within 2 m. When two robots approach
+the wall side by side, the one of lower priority (priorities are drawn at random each
+episode) reverses, then waits, and follows once the other has passed the gap.
+
+Vectorised numpy over [envs, robots]; it reads only privileged ground truth (poses, goals,
+gap geometry), never the learned observations.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+V_MAX = 0.75
+W_MAX = 0.75
+WAYPOINT_OFFSET = 1.5
+SENSE_RANGE = 2.0
+REVERSE_SPEED = 0.5
+REVERSE_SECONDS = 1.5
+GO, YIELD, WAIT = 0, 1, 2
+
+
+class PriorController:
+    """Stateful waypoint follower with a random give-way rule, for `num_envs` x `num_robots`."""
+
+    def __init__(self, num_envs: int, num_robots: int, dt: float = 0.1) -> None:
+        self.num_envs, self.num_robots, self.dt = num_envs, num_robots, dt
+        self.stage = np.zeros((num_envs, num_robots), dtype=np.int64)  # 0 wp1, 1 wp2, 2 goal
+        self.mode = np.zeros((num_envs, num_robots), dtype=np.int64)
+        self.timer = np.zeros((num_envs, num_robots))
+        self.priority = np.zeros((num_envs, num_robots))
+
+    def reset(self, env: int, rng: np.random.Generator) -> None:
+        """Start env `env`'s episode: fresh stages and a random give-way priority."""
+        self.stage[env] = 0
+        self.mode[env] = GO
+        self.timer[env] = 0.0
+        self.priority[env] = rng.permutation(self.num_robots)
+
+    def act(
+        self, pose: np.ndarray, goal: np.ndarray, gap: np.ndarray, reached: np.ndarray
+    ) -> np.ndarray:
+        """Actions [E, R, 2] (v, w) from poses [E, R, 3], goals [E, R, 2], gap [E, 2]
+        (width, offset) and reached [E, R]."""
+        x, y, yaw = pose[..., 0], pose[..., 1], pose[..., 2]
+        off = gap[:, 1:2]
+        self.stage[(self.stage == 0) & (x > -WAYPOINT_OFFSET - 0.3)] = 1
+        self.stage[(self.stage == 1) & (x > WAYPOINT_OFFSET - 0.3)] = 2
+        target = np.where(
+            (self.stage == 2)[..., None],
+            goal,
+            np.stack(
+                [np.where(self.stage == 0, -WAYPOINT_OFFSET, WAYPOINT_OFFSET),
+                 np.broadcast_to(off, x.shape)],
+                axis=-1,
+            ),
+        )
+        self._give_way(x, y, reached)
+        dx, dy = target[..., 0] - x, target[..., 1] - y
+        err = (np.arctan2(dy, dx) - yaw + np.pi) % (2 * np.pi) - np.pi
+        w = np.clip(1.5 * err, -W_MAX, W_MAX)
+        v = V_MAX * np.clip(np.cos(err), 0.0, 1.0) ** 2
+        v = np.where(np.abs(err) > 0.8, 0.0, v)  # turn on the spot when far off heading
+        near_goal = (self.stage == 2) & (np.hypot(dx, dy) < 1.0)
+        v = np.where(near_goal, np.minimum(v, 0.4), v)
+        v = np.where(self.mode == YIELD, -REVERSE_SPEED, v)
+        w = np.where(self.mode == YIELD, 0.0, w)
+        v = np.where(self.mode == WAIT, 0.0, v)
+        v = np.where(reached, 0.0, v)
+        w = np.where(reached, 0.0, w)
+        return np.stack([v, w], axis=-1)
+
+    def _give_way(self, x: np.ndarray, y: np.ndarray, reached: np.ndarray) -> None:
+        """Update YIELD / WAIT modes from which robots are near and who has priority."""
+        r = self.num_robots
+        if r < 2:
+            return
+        d = np.hypot(x[:, :, None] - x[:, None, :], y[:, :, None] - y[:, None, :])
+        before = (x < 0.0) & ~reached  # not yet through the gap
+        eye = np.eye(r, dtype=bool)[None]
+        # robot i must give way to j: j near, j before the gap too, j has higher priority
+        rival = (d < SENSE_RANGE) & ~eye & before[:, None, :] & before[:, :, None]
+        rival &= self.priority[:, None, :] > self.priority[:, :, None]
+        rival &= (self.stage[:, :, None] == 0)
+        side = np.abs(x[:, :, None] - x[:, None, :]) < 1.5  # side by side, not in a queue
+        start = (self.mode == GO) & (rival & side).any(-1)
+        self.mode[start] = YIELD
+        self.timer[start] = 0.0
+        self.timer[self.mode != GO] += self.dt
+        done_reversing = (self.mode == YIELD) & (self.timer >= REVERSE_SECONDS)
+        self.mode[done_reversing] = WAIT
+        # wait until every higher-priority robot has passed the gap (or reached its goal)
+        ahead = (self.priority[:, None, :] > self.priority[:, :, None]) & ~eye & before[:, None, :]
+        clear = ~ahead.any(-1)
+        self.mode[(self.mode != GO) & clear] = GO

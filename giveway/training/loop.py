@@ -1,0 +1,243 @@
+"""The training loop, top to bottom: collect a batch, let the hooks (curricula) read it,
+compute GAE, run PPO epochs over minibatches, log, evaluate, checkpoint.
+
+`train(cfg)` is what `experiments/train.py` calls with the composed Hydra config.
+"""
+
+from __future__ import annotations
+
+import random
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from omegaconf import OmegaConf
+from torchrl.collectors import Collector, MultiSyncCollector
+from torchrl.envs import RewardSum, TransformedEnv
+from torchrl.objectives import ValueEstimators
+from torchrl.record.loggers import Logger, get_logger
+from tqdm import tqdm
+
+from giveway.config import TrainConfig, replace, structured
+from giveway.curricula import Curriculum, Slots, make_curriculum
+from giveway.env import GiveWayEnv, make_slot_params
+from giveway.evaluation.rollouts import run_episodes
+from giveway.training.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from giveway.training.mappo import Learner, make_learner
+
+LOSS_KEYS = ("loss_objective", "loss_critic", "loss_entropy", "entropy", "kl_approx",
+             "clip_fraction")
+
+
+def check(cfg: TrainConfig) -> None:
+    """Refuse configs that cannot train, with one clear line each."""
+    a, e = cfg.algo, cfg.env
+    if a.frames_per_batch % e.num_envs:
+        raise ValueError(f"algo.frames_per_batch={a.frames_per_batch} is not a multiple of "
+                         f"env.num_envs={e.num_envs}")
+    samples = a.frames_per_batch * e.num_robots
+    if a.minibatch_size > samples:
+        raise ValueError(f"algo.minibatch_size={a.minibatch_size} is larger than a batch "
+                         f"({a.frames_per_batch} frames x {e.num_robots} robots = {samples})")
+    if a.minibatch_size % e.num_robots:
+        raise ValueError(f"algo.minibatch_size={a.minibatch_size} is not a multiple of "
+                         f"env.num_robots={e.num_robots}")
+    if a.epochs < 1 or a.lr <= 0 or a.total_frames < a.frames_per_batch:
+        raise ValueError("algo.epochs >= 1, algo.lr > 0 and algo.total_frames >= "
+                         "algo.frames_per_batch are required")
+    if a.collector not in ("single", "multi_sync"):
+        raise ValueError(f"algo.collector: unknown collector {a.collector!r}; known: "
+                         "['single', 'multi_sync']")
+    if cfg.logger.backend not in ("csv", "wandb", "tensorboard"):
+        raise ValueError(f"logger.backend: unknown logger {cfg.logger.backend!r}; known: "
+                         "['csv', 'wandb', 'tensorboard']")
+
+
+def _make_env(cfg: TrainConfig, params: Any, seed: int) -> TransformedEnv:
+    env = GiveWayEnv(config=cfg.env, reward=cfg.reward, seed=seed, slot_params=params,
+                     device=None)
+    return TransformedEnv(env, RewardSum(in_keys=[("agents", "reward")],
+                                         out_keys=[("agents", "episode_reward")]))
+
+
+class _EnvFactory:
+    """Picklable env constructor for collector workers."""
+
+    def __init__(self, cfg: TrainConfig, params: Any, seed: int) -> None:
+        self.cfg, self.params, self.seed = cfg, params, seed
+
+    def __call__(self) -> TransformedEnv:
+        return _make_env(self.cfg, self.params, self.seed)
+
+
+def _make_logger(cfg: TrainConfig, run_dir: Path) -> Logger:
+    lc = cfg.logger
+    if lc.backend == "wandb":
+        return get_logger("wandb", logger_name=str(run_dir), experiment_name="train",
+                          project=lc.project, mode=lc.mode,
+                          config=OmegaConf.to_container(OmegaConf.structured(cfg)))
+    return get_logger(lc.backend, logger_name=str(run_dir), experiment_name="logs")
+
+
+def _rng_state(envs: list[GiveWayEnv]) -> dict[str, Any]:
+    return {
+        "torch": torch.get_rng_state(), "numpy": np.random.get_state(), "python": random.getstate(),
+        "envs": [[g.bit_generator.state for g in e._episode_rng + e._noise_rng] for e in envs],
+    }
+
+
+def _set_rng_state(state: dict[str, Any], envs: list[GiveWayEnv]) -> None:
+    torch.set_rng_state(state["torch"])
+    np.random.set_state(state["numpy"])
+    random.setstate(state["python"])
+    for env, gens in zip(envs, state["envs"], strict=False):
+        for g, s in zip(env._episode_rng + env._noise_rng, gens, strict=True):
+            g.bit_generator.state = s
+
+
+def _update(learner: Learner, batch: Any, cfg: TrainConfig) -> dict[str, float]:
+    """GAE, then PPO epochs over minibatches sampled without replacement."""
+    with torch.no_grad():
+        learner.loss.value_estimator(batch)
+    learner.buffer.empty()
+    learner.buffer.extend(batch.reshape(-1))
+    n_mb = max(1, batch.numel() // learner.buffer.batch_size)
+    sums = dict.fromkeys(LOSS_KEYS, 0.0)
+    for _ in range(cfg.algo.epochs):
+        for _ in range(n_mb):
+            out = learner.loss(learner.buffer.sample())
+            total = out["loss_objective"] + out["loss_critic"] + out["loss_entropy"]
+            learner.optimizer.zero_grad(set_to_none=True)
+            total.backward()
+            torch.nn.utils.clip_grad_norm_(learner.loss.parameters(), cfg.algo.max_grad_norm)
+            learner.optimizer.step()
+            for k in LOSS_KEYS:
+                sums[k] += float(out[k].detach().mean()) if k in out.keys() else 0.0
+    steps = cfg.algo.epochs * n_mb
+    return {f"train/{k}": v / steps for k, v in sums.items()}
+
+
+def _batch_metrics(batch: Any, curriculum: Curriculum) -> dict[str, float]:
+    eps = curriculum.episodes
+    out: dict[str, float] = {"train/episodes": float(len(eps))}
+    if eps:
+        out["train/goal_success"] = 100.0 * np.mean([e.curriculum_success for e in eps])
+        out["train/success"] = 100.0 * np.mean([e.success for e in eps])
+        out["train/robot_collision"] = 100.0 * np.mean([e.robot_collision for e in eps])
+        out["train/obstacle_contact"] = 100.0 * np.mean([e.obstacle_contact for e in eps])
+        ttg = [e.seconds for e in eps if e.curriculum_success]
+        if ttg:
+            out["train/ttg"] = float(np.mean(ttg))
+        done = batch["next", "done"].squeeze(-1)
+        ret = batch["next", "agents", "episode_reward"].sum(-2).squeeze(-1)[done]
+        out["train/episode_return"] = float(ret.mean())  # SPEC units, summed over robots
+    return out
+
+
+def train(config: Any) -> Path:
+    """Train from a (Hydra or dataclass) config; returns the run directory."""
+    cfg = structured(TrainConfig, config, "config")
+    check(cfg)
+    cfg.env = replace(cfg.env, privileged_info=False)  # the prior runs inside the env
+    torch.manual_seed(cfg.seed)
+    np.random.seed(cfg.seed)
+    random.seed(cfg.seed)
+    torch.set_num_threads(cfg.algo.torch_threads)
+    run_dir = Path(cfg.run_dir)
+    ckpt_path = run_dir / "checkpoint.pt"
+    resume = load_checkpoint(cfg.resume) if cfg.resume else None
+
+    workers = cfg.algo.workers if cfg.algo.collector == "multi_sync" else 1
+    params = [make_slot_params(cfg.env.num_envs, cfg.env) for _ in range(workers)]
+    slots = Slots(params)
+    curriculum = make_curriculum(cfg.curriculum, slots)
+    local_env = _make_env(cfg, params[0], cfg.seed)
+    learner = make_learner(cfg.model, cfg.algo, local_env.base_env)
+    learner.loss.make_value_estimator(ValueEstimators.MAGAE, gamma=cfg.algo.gamma,
+                                      lmbda=cfg.algo.lmbda, shifted=True)
+    counters = {"frames": 0, "batches": 0, "seconds": 0.0, "target_frames": None}
+    if resume is not None:
+        try:
+            learner.loss.load_state_dict(resume["loss"])
+            learner.optimizer.load_state_dict(resume["optimizer"])
+            curriculum.load_state_dict(resume["curriculum"])
+        except (RuntimeError, ValueError, KeyError) as err:
+            raise CheckpointError(f"checkpoint {cfg.resume} does not fit this config: "
+                                  f"{str(err).splitlines()[0]}") from None
+        counters.update(resume["counters"])
+        _set_rng_state(resume["rng"], [local_env.base_env])
+
+    kw = dict(frames_per_batch=cfg.algo.frames_per_batch * workers, total_frames=-1,
+              compact_obs=False, auto_register_policy_transforms=False)
+    if workers == 1:
+        collector = Collector(local_env, learner.actor, **kw)
+    else:
+        local_env.close()
+        collector = MultiSyncCollector(
+            [_EnvFactory(cfg, p, cfg.seed + 1000 * i) for i, p in enumerate(params)],
+            learner.actor, **kw)
+    eval_env = GiveWayEnv(config=replace(cfg.env, num_envs=cfg.eval.num_envs,
+                                         gap_width=cfg.eval.gap_width, privileged_info=False),
+                          reward=cfg.reward, seed=10_000 + cfg.seed, device=None)
+    eval_env.set_slot_params(dropout=0.0, false_positive=0.0)  # evaluation: no noise
+    logger = _make_logger(cfg, run_dir)
+    (run_dir / "config.yaml").write_text(OmegaConf.to_yaml(OmegaConf.structured(cfg)))
+
+    def checkpoint() -> None:
+        save_checkpoint(ckpt_path, {
+            "loss": learner.loss.state_dict(), "optimizer": learner.optimizer.state_dict(),
+            "actor": learner.actor.state_dict(), "curriculum": curriculum.state_dict(),
+            "counters": counters, "rng": _rng_state([local_env.base_env]),
+            "config": OmegaConf.to_container(OmegaConf.structured(cfg)),
+        })
+
+    total = cfg.algo.total_frames
+    bar = tqdm(total=total, initial=counters["frames"], unit="f", disable=not cfg.progress,
+               dynamic_ncols=True)
+    start, t_collect = time.perf_counter(), time.perf_counter()
+    seconds0 = counters["seconds"]
+    try:
+        for batch in collector:
+            t_update = time.perf_counter()
+            curriculum.on_batch_collected(batch)
+            metrics = _batch_metrics(batch, curriculum)
+            metrics |= _update(learner, batch, cfg)
+            if workers > 1:
+                collector.update_policy_weights_()
+            t_end = time.perf_counter()
+            counters["frames"] += batch.numel()
+            counters["batches"] += 1
+            counters["seconds"] = seconds0 + t_end - start
+            metrics |= curriculum.log()
+            metrics |= {"time/collect_s": t_update - t_collect, "time/update_s": t_end - t_update,
+                        "time/fps": batch.numel() / (t_end - t_collect),
+                        "time/minutes": counters["seconds"] / 60, "frames": counters["frames"]}
+            if counters["batches"] % cfg.eval.every_batches == 0:
+                res = run_episodes(eval_env, learner.actor, cfg.eval.episodes).as_dict("eval/")
+                metrics |= res
+                curriculum.on_evaluation_end(res)
+                if counters["target_frames"] is None and res["eval/success"] >= 95.0:
+                    counters["target_frames"] = counters["frames"]
+                    metrics["eval/target_reached_minutes"] = counters["seconds"] / 60
+            for name, value in metrics.items():
+                logger.log_scalar(name, value, step=counters["frames"])
+            bar.update(batch.numel())
+            bar.set_postfix(gap=f"{metrics['curriculum/gap_mean']:.2f}",
+                            phase=f"{metrics['curriculum/phase_mean']:.1f}",
+                            k=f"{metrics['curriculum/k_mean']:.1f}",
+                            succ=f"{metrics.get('train/goal_success', float('nan')):.0f}%")
+            if counters["batches"] % cfg.checkpoint_every == 0:
+                checkpoint()
+            out_of_time = cfg.max_minutes is not None and counters["seconds"] > 60 * cfg.max_minutes
+            if counters["frames"] >= total or out_of_time:
+                break
+            t_collect = time.perf_counter()
+    finally:
+        checkpoint()
+        curriculum.on_train_end()
+        bar.close()
+        collector.shutdown()
+        eval_env.close()
+    return run_dir
