@@ -102,7 +102,7 @@ def replace(cfg: T, **changes: Any) -> T:
 class ModelConfig:
     """Actor and critic networks (`conf/model/`)."""
 
-    encoder: str = "patch"  # patch (2 x stride-4 conv) | conv (3 x 5x5 stride-2)
+    encoder: str = "patch"  # patch (8x8 patch embedding) | conv (3 x 5x5 stride-2)
     map_features: int = 64
     hidden: list[int] = field(default_factory=lambda: [256, 256])
     init_scale: float = 0.5  # initial policy std (biased softplus)
@@ -114,8 +114,8 @@ class AlgoConfig:
 
     frames_per_batch: int = 4096  # env-steps x robots are `frames_per_batch * num_robots`
     total_frames: int = 3_000_000  # env-steps
-    epochs: int = 4
-    minibatch_size: int = 1024  # samples (robot-steps) per gradient step
+    epochs: int = 2
+    minibatch_size: int = 2048  # samples (robot-steps) per gradient step
     lr: float = 3e-4
     gamma: float = 0.99
     lmbda: float = 0.95

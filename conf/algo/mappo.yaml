@@ -1,7 +1,7 @@
 frames_per_batch: 4096   # env-steps a batch (each has num_robots robot-steps)
 total_frames: 3000000    # env-steps
-epochs: 4
-minibatch_size: 1024     # robot-steps a gradient step
+epochs: 2
+minibatch_size: 2048     # robot-steps a gradient step
 lr: 3.0e-4
 gamma: 0.99
 lmbda: 0.95

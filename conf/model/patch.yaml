@@ -1,4 +1,4 @@
-# Two stride-4 convolutions (80 -> 20 -> 5) to 64 map features, 256 x 256 MLP heads.
+# 8 x 8 patch embedding (10 x 10 x 32) to 64 map features, 256 x 256 MLP heads.
 encoder: patch
 map_features: 64
 hidden: [256, 256]

@@ -5,9 +5,10 @@ Each robot's 80 x 80 map goes through a small CNN to 64 features and is joined w
 (decentralised); the critic sees every robot's features (centralised, MultiAgentMLP with
 `centralized=True`). Parameters are shared across robots.
 
-Encoder cost decides throughput on 2 CPU cores (LEARNING.md): the default `patch` encoder
-is two stride-4 convolutions (80 -> 20 -> 5), several times cheaper than the 3-layer
-stride-2 `conv` encoder, which stays available as `model.encoder=conv`.
+Encoder cost decides throughput on 2 CPU cores (LEARNING.md). Measured fwd+bwd at 1,024
+maps on one thread: 3 x 5x5 stride-2 convs 0.15 s, 2 x stride-4 convs 0.11 s, the default
+`patch` encoder (8 x 8 patch embedding, one matmul) 0.04 s; `model.encoder=conv` keeps the
+paper-like stack available.
 """
 
 from __future__ import annotations
@@ -25,6 +26,42 @@ STATE_SCALE = torch.tensor([1 / 0.75, 1 / 0.75, 1.0, 1.0, 1 / 5.0, 1 / 5.0])
 ENCODERS = ("patch", "conv")
 
 
+class PatchEmbedding(nn.Module):
+    """80 x 80 -> 10 x 10 patches of 8 x 8 cells, each linearly embedded (ViT-style), ReLU.
+
+    A stride-8 8 x 8 convolution written as one reshape and one matmul: the patch
+    rearrangement happens on the uint8 map (a quarter of the bytes of float32), and no cell is
+    pooled away before the linear layer sees it.
+    """
+
+    def __init__(self, channels: int = 32, patch: int = 8, map_size: int = 80) -> None:
+        super().__init__()
+        self.patch, self.grid = patch, map_size // patch
+        self.embed = nn.Linear(patch * patch, channels)
+        self.out_features = self.grid * self.grid * channels
+
+    def forward(self, occ: torch.Tensor) -> torch.Tensor:  # [B, M, M] uint8
+        b, g, p = occ.shape[0], self.grid, self.patch
+        x = occ.reshape(b, g, p, g, p).permute(0, 1, 3, 2, 4).reshape(b, g * g, p * p)
+        return torch.relu(self.embed(x.to(torch.float32))).reshape(b, -1)
+
+
+class ConvStack(nn.Module):
+    """Three 5 x 5 stride-2 convolutions (80 -> 40 -> 20 -> 10), the paper-like encoder."""
+
+    def __init__(self, map_size: int = 80) -> None:
+        super().__init__()
+        self.net = nn.Sequential(
+            nn.Conv2d(1, 16, 5, stride=2, padding=2), nn.ReLU(),
+            nn.Conv2d(16, 32, 5, stride=2, padding=2), nn.ReLU(),
+            nn.Conv2d(32, 32, 5, stride=2, padding=2), nn.ReLU(), nn.Flatten(),
+        )
+        self.out_features = 32 * (map_size // 8) ** 2
+
+    def forward(self, occ: torch.Tensor) -> torch.Tensor:
+        return self.net(occ.unsqueeze(1).to(torch.float32))
+
+
 class OccupancyEncoder(nn.Module):
     """[..., 80, 80] uint8 occupancy -> [..., features] float."""
 
@@ -32,22 +69,13 @@ class OccupancyEncoder(nn.Module):
         super().__init__()
         if kind not in ENCODERS:
             raise ValueError(f"model.encoder: unknown encoder {kind!r}; known: {list(ENCODERS)}")
-        if kind == "patch":
-            layers = [nn.Conv2d(1, 16, 4, stride=4), nn.ReLU(), nn.Conv2d(16, 32, 4, stride=4),
-                      nn.ReLU()]
-        else:
-            layers = [nn.Conv2d(1, 16, 5, stride=2, padding=2), nn.ReLU(),
-                      nn.Conv2d(16, 32, 5, stride=2, padding=2), nn.ReLU(),
-                      nn.Conv2d(32, 32, 5, stride=2, padding=2), nn.ReLU()]
-        self.conv = nn.Sequential(*layers, nn.Flatten())
-        with torch.no_grad():
-            flat = self.conv(torch.zeros(1, 1, map_size, map_size)).shape[-1]
-        self.head = nn.Sequential(nn.Linear(flat, features), nn.ReLU())
+        self.body = PatchEmbedding(map_size=map_size) if kind == "patch" else ConvStack(map_size)
+        self.head = nn.Sequential(nn.Linear(self.body.out_features, features), nn.ReLU())
 
     def forward(self, occupancy: torch.Tensor) -> torch.Tensor:
         lead = occupancy.shape[:-2]
-        x = occupancy.reshape(-1, 1, *occupancy.shape[-2:]).to(torch.float32)
-        return self.head(self.conv(x)).reshape(*lead, -1)
+        x = occupancy.reshape(-1, *occupancy.shape[-2:])
+        return self.head(self.body(x)).reshape(*lead, -1)
 
 
 class AgentFeatures(nn.Module):

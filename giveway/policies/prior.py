@@ -19,6 +19,7 @@ WAYPOINT_OFFSET = 1.5
 SENSE_RANGE = 2.0
 REVERSE_SPEED = 0.5
 REVERSE_SECONDS = 1.5
+LOOKAHEAD = 1.2
 GO, YIELD, WAIT = 0, 1, 2
 
 
@@ -48,26 +49,26 @@ class PriorController:
         off = gap[:, 1:2]
         self.stage[(self.stage == 0) & (x > -WAYPOINT_OFFSET - 0.3)] = 1
         self.stage[(self.stage == 1) & (x > WAYPOINT_OFFSET - 0.3)] = 2
-        target = np.where(
-            (self.stage == 2)[..., None],
-            goal,
-            np.stack(
-                [np.where(self.stage == 0, -WAYPOINT_OFFSET, WAYPOINT_OFFSET),
-                 np.broadcast_to(off, x.shape)],
-                axis=-1,
-            ),
-        )
+        # stages 0-1: pure pursuit (1.2 m lookahead) of the gap's centre line through waypoints
+        # 1 and 2, joining it well before waypoint 1 so the robot is aligned at the wall;
+        # stage 2: the goal
+        ahead = np.maximum(LOOKAHEAD, 1.3 * np.abs(y - off))  # gentle turns far off the line
+        line_x = np.maximum(x + ahead, -WAYPOINT_OFFSET)
+        line = np.stack([line_x, np.broadcast_to(off, x.shape)], axis=-1)
+        target = np.where((self.stage == 2)[..., None], goal, line)
         self._give_way(x, y, reached)
         dx, dy = target[..., 0] - x, target[..., 1] - y
         err = (np.arctan2(dy, dx) - yaw + np.pi) % (2 * np.pi) - np.pi
         w = np.clip(1.5 * err, -W_MAX, W_MAX)
         v = V_MAX * np.clip(np.cos(err), 0.0, 1.0) ** 2
-        v = np.where(np.abs(err) > 0.8, 0.0, v)  # turn on the spot when far off heading
+        v = np.where(np.abs(err) > 1.2, 0.0, v)  # turn on the spot only when far off heading
         near_goal = (self.stage == 2) & (np.hypot(dx, dy) < 1.0)
-        v = np.where(near_goal, np.minimum(v, 0.4), v)
-        v = np.where(self.mode == YIELD, -REVERSE_SPEED, v)
-        w = np.where(self.mode == YIELD, 0.0, w)
-        v = np.where(self.mode == WAIT, 0.0, v)
+        near_wall = np.abs(x) < WAYPOINT_OFFSET  # slow through the gap
+        v = np.where(near_goal | near_wall, np.minimum(v, 0.4), v)
+        v = np.where(self.mode == YIELD, -REVERSE_SPEED, v)  # back off, straightening up
+        w = np.where(self.mode == YIELD, np.clip(-1.5 * yaw, -W_MAX, W_MAX), w)
+        v = np.where(self.mode == WAIT, 0.0, v)  # wait still: turning in place sweeps corners
+        w = np.where(self.mode == WAIT, 0.0, w)
         v = np.where(reached, 0.0, v)
         w = np.where(reached, 0.0, w)
         return np.stack([v, w], axis=-1)
