@@ -1,6 +1,6 @@
 # python experiments/train.py [group=option ...] [field=value ...]
 # Groups: env (tunnel | road), env/noise (train | none | noisy), model, algo, curriculum
-# (bootstrap_gap | gap_only | bootstrap_only | end_to_end), logger (csv | wandb | tensorboard),
+# (bootstrap_gap | gap_only | bootstrap_only | end_to_end), logger (csv | wandb),
 # eval; hydra/launcher (local | slurm) for multirun sweeps. Checked against
 # giveway.config.TrainConfig at start-up.
 defaults:

@@ -34,23 +34,38 @@ def main() -> None:
     args = ap.parse_args()
     run_dir = tempfile.mkdtemp(prefix="bench-train-")
     with initialize_config_dir(config_dir=os.path.join(ROOT, "conf"), version_base="1.3"):
-        cfg = compose("config", overrides=[f"run_dir={run_dir}", "progress=false",
-                                           "eval.every_batches=1000000", *args.overrides])
+        cfg = compose(
+            "config",
+            overrides=[
+                f"run_dir={run_dir}",
+                "progress=false",
+                "eval.every_batches=1000000",
+                *args.overrides,
+            ],
+        )
     cfg.algo.total_frames = cfg.algo.frames_per_batch * args.batches
     train(cfg)
     collect = series(run_dir, "time/collect_s")[1:]
     update = series(run_dir, "time/update_s")[1:]
     frames = cfg.algo.frames_per_batch * len(collect)
     total = sum(collect) + sum(update)
-    print(json.dumps({
-        "bench": "train", "config": "default" if not args.overrides else " ".join(args.overrides),
-        "env_steps_per_s": round(frames / total, 1),
-        "collect_env_steps_per_s": round(frames / sum(collect), 1),
-        "update_env_steps_per_s": round(frames / sum(update), 1),
-        "collect_share": round(sum(collect) / total, 3),
-        "batches": len(collect), "frames_per_batch": cfg.algo.frames_per_batch,
-        "epochs": cfg.algo.epochs, "torch_threads": cfg.algo.torch_threads, "machine": machine(),
-    }))
+    print(
+        json.dumps(
+            {
+                "bench": "train",
+                "config": "default" if not args.overrides else " ".join(args.overrides),
+                "env_steps_per_s": round(frames / total, 1),
+                "collect_env_steps_per_s": round(frames / sum(collect), 1),
+                "update_env_steps_per_s": round(frames / sum(update), 1),
+                "collect_share": round(sum(collect) / total, 3),
+                "batches": len(collect),
+                "frames_per_batch": cfg.algo.frames_per_batch,
+                "epochs": cfg.algo.epochs,
+                "torch_threads": cfg.algo.torch_threads,
+                "machine": machine(),
+            }
+        )
+    )
 
 
 if __name__ == "__main__":

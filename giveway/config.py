@@ -163,7 +163,7 @@ class CurriculumConfig:
 
 @dataclass
 class LoggerConfig:
-    backend: str = "csv"  # csv | wandb | tensorboard
+    backend: str = "csv"  # csv | wandb
     project: str = "giveway"
     mode: str = "offline"  # wandb mode unless the user says otherwise
 

@@ -8,6 +8,13 @@ from giveway.curricula.hooks import Hook
 from giveway.curricula.slots import Slots
 
 __all__ = [
-    "BootstrapHook", "Curriculum", "Episode", "GapHook", "Hook", "Slots", "finished_episodes",
-    "gap_schedule", "make_curriculum",
+    "BootstrapHook",
+    "Curriculum",
+    "Episode",
+    "GapHook",
+    "Hook",
+    "Slots",
+    "finished_episodes",
+    "gap_schedule",
+    "make_curriculum",
 ]

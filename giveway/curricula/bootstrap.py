@@ -20,8 +20,9 @@ from giveway.curricula.slots import Slots
 class BootstrapHook:
     name = "bootstrap"
 
-    def __init__(self, cfg: BootstrapConfig, slots: Slots, units: int,
-                 counter: SuccessCounter) -> None:
+    def __init__(
+        self, cfg: BootstrapConfig, slots: Slots, units: int, counter: SuccessCounter
+    ) -> None:
         self.cfg, self.slots, self.counter = cfg, slots, counter
         self.units = units
         self.k = np.full(units, cfg.k0 if cfg.enabled else 0.0)

@@ -18,13 +18,21 @@ RULES = ("consecutive", "window")
 
 
 class SuccessCounter:
-    def __init__(self, units: int, rule: str = "consecutive", streak: int = 5,
-                 window: int = 100, window_rate: float = 0.8) -> None:
+    def __init__(
+        self,
+        units: int,
+        rule: str = "consecutive",
+        streak: int = 5,
+        window: int = 100,
+        window_rate: float = 0.8,
+    ) -> None:
         if rule not in RULES:
             raise ValueError(f"curriculum.advance: unknown rule {rule!r}; known: {list(RULES)}")
         if streak < 1 or window < 1 or not 0 < window_rate <= 1:
-            raise ValueError("curriculum.streak and curriculum.window must be >= 1, "
-                             "curriculum.window_rate in (0, 1]")
+            raise ValueError(
+                "curriculum.streak and curriculum.window must be >= 1, "
+                "curriculum.window_rate in (0, 1]"
+            )
         self.rule, self.streak, self.window, self.rate = rule, streak, window, window_rate
         self.count = np.zeros(units, dtype=np.int64)
         self.recent: list[deque[bool]] = [deque(maxlen=window) for _ in range(units)]

@@ -1,6 +1,6 @@
 """The two curricula as one collector hook: every finished episode goes, in the order it
-finished, first to the bootstrap hook, then to the gap hook, so a unit whose bootstrap ends
-on an episode starts its gap curriculum with the next one.
+finished, to its unit's bootstrap hook while that bootstrap runs, else to its gap hook, so a
+unit whose bootstrap ends on an episode starts its gap curriculum with the next one.
 
 Ablations (`conf/curriculum/`): `bootstrap_gap` (both), `gap_only`, `bootstrap_only` (gap
 fixed at the target), `end_to_end` (neither).
@@ -34,12 +34,10 @@ class Curriculum(Hook):
         self.units = slots.size if cfg.scope == "per_env" else 1
 
         def counter() -> SuccessCounter:
-            return SuccessCounter(self.units, cfg.advance, cfg.streak, cfg.window,
-                                  cfg.window_rate)
+            return SuccessCounter(self.units, cfg.advance, cfg.streak, cfg.window, cfg.window_rate)
 
         self.bootstrap = BootstrapHook(cfg.bootstrap, slots, self.units, counter())
-        self.gap = GapHook(cfg.gap, slots, self.units, counter(),
-                           waiting=lambda u: bool(self.bootstrap.active[u]))
+        self.gap = GapHook(cfg.gap, slots, self.units, counter())
         self.episodes: list[Episode] = []  # those of the last batch, for the loop's metrics
         self.total_episodes = 0
 
@@ -49,10 +47,16 @@ class Curriculum(Hook):
     def on_batch_collected(self, batch: TensorDictBase) -> None:
         self.episodes = finished_episodes(batch)
         for ep in self.episodes:
-            u = self.unit(ep.slot)
+            self.on_episode(ep)
+
+    def on_episode(self, ep: Episode) -> None:
+        """One finished episode: to the bootstrap while it runs, else to the gap curriculum."""
+        u = self.unit(ep.slot)
+        if self.bootstrap.active[u]:
             self.bootstrap.on_episode(u, ep)
+        else:
             self.gap.on_episode(u, ep)
-        self.total_episodes += len(self.episodes)
+        self.total_episodes += 1
 
     @property
     def phase(self) -> np.ndarray:
@@ -68,21 +72,30 @@ class Curriculum(Hook):
         k, gap, phase = self.bootstrap.k, self.gap.gap, self.phase
         c = np.maximum(self.bootstrap.counter.count, self.gap.counter.count)
         out = {
-            "curriculum/k_mean": float(k.mean()), "curriculum/k_min": float(k.min()),
+            "curriculum/k_mean": float(k.mean()),
+            "curriculum/k_min": float(k.min()),
             "curriculum/k_max": float(k.max()),
-            "curriculum/gap_mean": float(gap.mean()), "curriculum/gap_min": float(gap.min()),
+            "curriculum/gap_mean": float(gap.mean()),
+            "curriculum/gap_min": float(gap.min()),
             "curriculum/gap_max": float(gap.max()),
-            "curriculum/C_mean": float(c.mean()), "curriculum/C_max": float(c.max()),
-            "curriculum/phase_min": float(phase.min()), "curriculum/phase_mean": float(phase.mean()),
+            "curriculum/C_mean": float(c.mean()),
+            "curriculum/C_max": float(c.max()),
+            "curriculum/phase_min": float(phase.min()),
+            "curriculum/phase_mean": float(phase.mean()),
         }
         for i, name in enumerate(PHASES):
             out[f"curriculum/share_{name}"] = float((phase == i).mean())
         return out
 
     def state_dict(self) -> dict[str, Any]:
-        return {"name": self.cfg.name, "scope": self.cfg.scope, "units": self.units,
-                "bootstrap": self.bootstrap.state_dict(), "gap": self.gap.state_dict(),
-                "total_episodes": self.total_episodes}
+        return {
+            "name": self.cfg.name,
+            "scope": self.cfg.scope,
+            "units": self.units,
+            "bootstrap": self.bootstrap.state_dict(),
+            "gap": self.gap.state_dict(),
+            "total_episodes": self.total_episodes,
+        }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         if state["units"] != self.units or state["scope"] != self.cfg.scope:

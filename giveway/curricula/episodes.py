@@ -40,7 +40,14 @@ def finished_episodes(batch: TensorDictBase) -> list[Episode]:
     return [
         Episode(int(s), int(t), bool(r and not c), bool(ok), bool(c), bool(o), bool(tr), float(sec))
         for s, t, r, c, o, ok, tr, sec in zip(
-            slot.tolist(), step.tolist(), reached, collided, contact, success, trunc, secs,
+            slot.tolist(),
+            step.tolist(),
+            reached,
+            collided,
+            contact,
+            success,
+            trunc,
+            secs,
             strict=True,
         )
     ]

@@ -7,7 +7,6 @@ through the `gap_width` slot parameter and applies at each slot's next reset.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -30,14 +29,14 @@ def gap_schedule(cfg: GapScheduleConfig) -> list[float]:
 class GapHook:
     name = "gap"
 
-    def __init__(self, cfg: GapScheduleConfig, slots: Slots, units: int,
-                 counter: SuccessCounter, waiting: Callable[[int], bool] | None = None) -> None:
+    def __init__(
+        self, cfg: GapScheduleConfig, slots: Slots, units: int, counter: SuccessCounter
+    ) -> None:
         if cfg.target <= 0 or cfg.start < cfg.target:
             raise ValueError("curriculum.gap needs 0 < target <= start")
         self.cfg, self.slots, self.counter, self.units = cfg, slots, counter, units
         self.schedule = gap_schedule(cfg) if cfg.enabled else [cfg.target]
         self.level = np.zeros(units, dtype=np.int64)  # index into the schedule
-        self.waiting = waiting or (lambda unit: False)  # e.g. bootstrap still running
         self._write()
 
     @property
@@ -56,7 +55,7 @@ class GapHook:
             self.slots.set("gap_width", self.gap[unit], slots)
 
     def on_episode(self, unit: int, ep: Episode) -> None:
-        if self.at_target[unit] or self.waiting(unit):
+        if self.at_target[unit]:
             return
         if self.counter.update(unit, ep.curriculum_success):
             self.level[unit] += 1

@@ -49,5 +49,10 @@ def run_episodes(
                 counts["timeout"] += int(td["next", "truncated"].reshape(-1)[idx].sum())
                 seen += idx.numel()
             td = nxt
-    return Outcomes(seen, 100.0 * counts["success"] / max(seen, 1), counts["rc"], counts["oc"],
-                    counts["timeout"])
+    return Outcomes(
+        seen,
+        100.0 * counts["success"] / max(seen, 1),
+        counts["rc"],
+        counts["oc"],
+        counts["timeout"],
+    )

@@ -52,9 +52,13 @@ class ConvStack(nn.Module):
     def __init__(self, map_size: int = 80) -> None:
         super().__init__()
         self.net = nn.Sequential(
-            nn.Conv2d(1, 16, 5, stride=2, padding=2), nn.ReLU(),
-            nn.Conv2d(16, 32, 5, stride=2, padding=2), nn.ReLU(),
-            nn.Conv2d(32, 32, 5, stride=2, padding=2), nn.ReLU(), nn.Flatten(),
+            nn.Conv2d(1, 16, 5, stride=2, padding=2),
+            nn.ReLU(),
+            nn.Conv2d(16, 32, 5, stride=2, padding=2),
+            nn.ReLU(),
+            nn.Conv2d(32, 32, 5, stride=2, padding=2),
+            nn.ReLU(),
+            nn.Flatten(),
         )
         self.out_features = 32 * (map_size // 8) ** 2
 
@@ -107,7 +111,9 @@ def make_actor(cfg: ModelConfig, action_spec: Composite, num_robots: int) -> Pro
         activation_class=nn.Tanh,
     )
     params = TensorDictModule(
-        nn.Sequential(head, NormalParamExtractor(scale_mapping=f"biased_softplus_{cfg.init_scale}")),
+        nn.Sequential(
+            head, NormalParamExtractor(scale_mapping=f"biased_softplus_{cfg.init_scale}")
+        ),
         in_keys=[("agents", "pfeat")],
         out_keys=[("agents", "loc"), ("agents", "scale")],
     )
@@ -137,6 +143,7 @@ def make_critic(cfg: ModelConfig, num_robots: int) -> TensorDictSequential:
         num_cells=cfg.hidden[0],
         activation_class=nn.Tanh,
     )
-    value = TensorDictModule(head, in_keys=[("agents", "vfeat")],
-                             out_keys=[("agents", "state_value")])
+    value = TensorDictModule(
+        head, in_keys=[("agents", "vfeat")], out_keys=[("agents", "state_value")]
+    )
     return TensorDictSequential(feat, value)

@@ -84,7 +84,7 @@ class PriorController:
         # robot i must give way to j: j near, j before the gap too, j has higher priority
         rival = (d < SENSE_RANGE) & ~eye & before[:, None, :] & before[:, :, None]
         rival &= self.priority[:, None, :] > self.priority[:, :, None]
-        rival &= (self.stage[:, :, None] == 0)
+        rival &= self.stage[:, :, None] == 0
         side = np.abs(x[:, :, None] - x[:, None, :]) < 1.5  # side by side, not in a queue
         start = (self.mode == GO) & (rival & side).any(-1)
         self.mode[start] = YIELD

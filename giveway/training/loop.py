@@ -27,39 +27,55 @@ from giveway.evaluation.rollouts import run_episodes
 from giveway.training.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from giveway.training.mappo import Learner, make_learner
 
-LOSS_KEYS = ("loss_objective", "loss_critic", "loss_entropy", "entropy", "kl_approx",
-             "clip_fraction")
+LOSS_KEYS = (
+    "loss_objective",
+    "loss_critic",
+    "loss_entropy",
+    "entropy",
+    "kl_approx",
+    "clip_fraction",
+)
 
 
 def check(cfg: TrainConfig) -> None:
     """Refuse configs that cannot train, with one clear line each."""
     a, e = cfg.algo, cfg.env
     if a.frames_per_batch % e.num_envs:
-        raise ValueError(f"algo.frames_per_batch={a.frames_per_batch} is not a multiple of "
-                         f"env.num_envs={e.num_envs}")
+        raise ValueError(
+            f"algo.frames_per_batch={a.frames_per_batch} is not a multiple of "
+            f"env.num_envs={e.num_envs}"
+        )
     samples = a.frames_per_batch * e.num_robots
     if a.minibatch_size > samples:
-        raise ValueError(f"algo.minibatch_size={a.minibatch_size} is larger than a batch "
-                         f"({a.frames_per_batch} frames x {e.num_robots} robots = {samples})")
+        raise ValueError(
+            f"algo.minibatch_size={a.minibatch_size} is larger than a batch "
+            f"({a.frames_per_batch} frames x {e.num_robots} robots = {samples})"
+        )
     if a.minibatch_size % e.num_robots:
-        raise ValueError(f"algo.minibatch_size={a.minibatch_size} is not a multiple of "
-                         f"env.num_robots={e.num_robots}")
+        raise ValueError(
+            f"algo.minibatch_size={a.minibatch_size} is not a multiple of "
+            f"env.num_robots={e.num_robots}"
+        )
     if a.epochs < 1 or a.lr <= 0 or a.total_frames < a.frames_per_batch:
-        raise ValueError("algo.epochs >= 1, algo.lr > 0 and algo.total_frames >= "
-                         "algo.frames_per_batch are required")
+        raise ValueError(
+            "algo.epochs >= 1, algo.lr > 0 and algo.total_frames >= "
+            "algo.frames_per_batch are required"
+        )
     if a.collector not in ("single", "multi_sync"):
-        raise ValueError(f"algo.collector: unknown collector {a.collector!r}; known: "
-                         "['single', 'multi_sync']")
-    if cfg.logger.backend not in ("csv", "wandb", "tensorboard"):
-        raise ValueError(f"logger.backend: unknown logger {cfg.logger.backend!r}; known: "
-                         "['csv', 'wandb', 'tensorboard']")
+        raise ValueError(
+            f"algo.collector: unknown collector {a.collector!r}; known: ['single', 'multi_sync']"
+        )
+    if cfg.logger.backend not in ("csv", "wandb"):
+        raise ValueError(
+            f"logger.backend: unknown logger {cfg.logger.backend!r}; known: ['csv', 'wandb']"
+        )
 
 
 def _make_env(cfg: TrainConfig, params: Any, seed: int) -> TransformedEnv:
-    env = GiveWayEnv(config=cfg.env, reward=cfg.reward, seed=seed, slot_params=params,
-                     device=None)
-    return TransformedEnv(env, RewardSum(in_keys=[("agents", "reward")],
-                                         out_keys=[("agents", "episode_reward")]))
+    env = GiveWayEnv(config=cfg.env, reward=cfg.reward, seed=seed, slot_params=params, device=None)
+    return TransformedEnv(
+        env, RewardSum(in_keys=[("agents", "reward")], out_keys=[("agents", "episode_reward")])
+    )
 
 
 class _EnvFactory:
@@ -75,15 +91,23 @@ class _EnvFactory:
 def _make_logger(cfg: TrainConfig, run_dir: Path) -> Logger:
     lc = cfg.logger
     if lc.backend == "wandb":
-        return get_logger("wandb", logger_name=str(run_dir), experiment_name="train",
-                          project=lc.project, mode=lc.mode,
-                          config=OmegaConf.to_container(OmegaConf.structured(cfg)))
+        from torchrl.record.loggers.wandb import WandbLogger
+
+        return WandbLogger(
+            exp_name=run_dir.name,
+            offline=lc.mode != "online",
+            save_dir=str(run_dir),
+            project=lc.project,
+            config=OmegaConf.to_container(OmegaConf.structured(cfg)),
+        )
     return get_logger(lc.backend, logger_name=str(run_dir), experiment_name="logs")
 
 
 def _rng_state(envs: list[GiveWayEnv]) -> dict[str, Any]:
     return {
-        "torch": torch.get_rng_state(), "numpy": np.random.get_state(), "python": random.getstate(),
+        "torch": torch.get_rng_state(),
+        "numpy": np.random.get_state(),
+        "python": random.getstate(),
         "envs": [[g.bit_generator.state for g in e._episode_rng + e._noise_rng] for e in envs],
     }
 
@@ -155,8 +179,9 @@ def train(config: Any) -> Path:
     curriculum = make_curriculum(cfg.curriculum, slots)
     local_env = _make_env(cfg, params[0], cfg.seed)
     learner = make_learner(cfg.model, cfg.algo, local_env.base_env)
-    learner.loss.make_value_estimator(ValueEstimators.MAGAE, gamma=cfg.algo.gamma,
-                                      lmbda=cfg.algo.lmbda, shifted=True)
+    learner.loss.make_value_estimator(
+        ValueEstimators.MAGAE, gamma=cfg.algo.gamma, lmbda=cfg.algo.lmbda, shifted=True
+    )
     counters = {"frames": 0, "batches": 0, "seconds": 0.0, "target_frames": None}
     if resume is not None:
         try:
@@ -164,38 +189,61 @@ def train(config: Any) -> Path:
             learner.optimizer.load_state_dict(resume["optimizer"])
             curriculum.load_state_dict(resume["curriculum"])
         except (RuntimeError, ValueError, KeyError) as err:
-            raise CheckpointError(f"checkpoint {cfg.resume} does not fit this config: "
-                                  f"{str(err).splitlines()[0]}") from None
+            raise CheckpointError(
+                f"checkpoint {cfg.resume} does not fit this config: {str(err).splitlines()[0]}"
+            ) from None
         counters.update(resume["counters"])
         _set_rng_state(resume["rng"], [local_env.base_env])
 
-    kw = dict(frames_per_batch=cfg.algo.frames_per_batch * workers, total_frames=-1,
-              compact_obs=False, auto_register_policy_transforms=False)
+    kw = dict(
+        frames_per_batch=cfg.algo.frames_per_batch * workers,
+        total_frames=-1,
+        compact_obs=False,
+        auto_register_policy_transforms=False,
+    )
     if workers == 1:
         collector = Collector(local_env, learner.actor, **kw)
     else:
         local_env.close()
         collector = MultiSyncCollector(
             [_EnvFactory(cfg, p, cfg.seed + 1000 * i) for i, p in enumerate(params)],
-            learner.actor, **kw)
-    eval_env = GiveWayEnv(config=replace(cfg.env, num_envs=cfg.eval.num_envs,
-                                         gap_width=cfg.eval.gap_width, privileged_info=False),
-                          reward=cfg.reward, seed=10_000 + cfg.seed, device=None)
+            learner.actor,
+            **kw,
+        )
+    eval_env = GiveWayEnv(
+        config=replace(
+            cfg.env, num_envs=cfg.eval.num_envs, gap_width=cfg.eval.gap_width, privileged_info=False
+        ),
+        reward=cfg.reward,
+        seed=10_000 + cfg.seed,
+        device=None,
+    )
     eval_env.set_slot_params(dropout=0.0, false_positive=0.0)  # evaluation: no noise
     logger = _make_logger(cfg, run_dir)
     (run_dir / "config.yaml").write_text(OmegaConf.to_yaml(OmegaConf.structured(cfg)))
 
     def checkpoint() -> None:
-        save_checkpoint(ckpt_path, {
-            "loss": learner.loss.state_dict(), "optimizer": learner.optimizer.state_dict(),
-            "actor": learner.actor.state_dict(), "curriculum": curriculum.state_dict(),
-            "counters": counters, "rng": _rng_state([local_env.base_env]),
-            "config": OmegaConf.to_container(OmegaConf.structured(cfg)),
-        })
+        save_checkpoint(
+            ckpt_path,
+            {
+                "loss": learner.loss.state_dict(),
+                "optimizer": learner.optimizer.state_dict(),
+                "actor": learner.actor.state_dict(),
+                "curriculum": curriculum.state_dict(),
+                "counters": counters,
+                "rng": _rng_state([local_env.base_env]),
+                "config": OmegaConf.to_container(OmegaConf.structured(cfg)),
+            },
+        )
 
     total = cfg.algo.total_frames
-    bar = tqdm(total=total, initial=counters["frames"], unit="f", disable=not cfg.progress,
-               dynamic_ncols=True)
+    bar = tqdm(
+        total=total,
+        initial=counters["frames"],
+        unit="f",
+        disable=not cfg.progress,
+        dynamic_ncols=True,
+    )
     start, t_collect = time.perf_counter(), time.perf_counter()
     seconds0 = counters["seconds"]
     try:
@@ -211,9 +259,13 @@ def train(config: Any) -> Path:
             counters["batches"] += 1
             counters["seconds"] = seconds0 + t_end - start
             metrics |= curriculum.log()
-            metrics |= {"time/collect_s": t_update - t_collect, "time/update_s": t_end - t_update,
-                        "time/fps": batch.numel() / (t_end - t_collect),
-                        "time/minutes": counters["seconds"] / 60, "frames": counters["frames"]}
+            metrics |= {
+                "time/collect_s": t_update - t_collect,
+                "time/update_s": t_end - t_update,
+                "time/fps": batch.numel() / (t_end - t_collect),
+                "time/minutes": counters["seconds"] / 60,
+                "frames": counters["frames"],
+            }
             if counters["batches"] % cfg.eval.every_batches == 0:
                 res = run_episodes(eval_env, learner.actor, cfg.eval.episodes).as_dict("eval/")
                 metrics |= res
@@ -224,10 +276,12 @@ def train(config: Any) -> Path:
             for name, value in metrics.items():
                 logger.log_scalar(name, value, step=counters["frames"])
             bar.update(batch.numel())
-            bar.set_postfix(gap=f"{metrics['curriculum/gap_mean']:.2f}",
-                            phase=f"{metrics['curriculum/phase_mean']:.1f}",
-                            k=f"{metrics['curriculum/k_mean']:.1f}",
-                            succ=f"{metrics.get('train/goal_success', float('nan')):.0f}%")
+            bar.set_postfix(
+                gap=f"{metrics['curriculum/gap_mean']:.2f}",
+                phase=f"{metrics['curriculum/phase_mean']:.1f}",
+                k=f"{metrics['curriculum/k_mean']:.1f}",
+                succ=f"{metrics.get('train/goal_success', float('nan')):.0f}%",
+            )
             if counters["batches"] % cfg.checkpoint_every == 0:
                 checkpoint()
             out_of_time = cfg.max_minutes is not None and counters["seconds"] > 60 * cfg.max_minutes

@@ -1,3 +1,0 @@
-backend: tensorboard
-project: giveway
-mode: offline

@@ -1,0 +1,137 @@
+import numpy as np
+import pytest
+import torch
+from tensordict import TensorDict
+
+from giveway.config import CurriculumConfig, EnvConfig, GapScheduleConfig
+from giveway.curricula import Curriculum, Episode, Slots, finished_episodes, gap_schedule
+from giveway.curricula.counter import SuccessCounter
+from giveway.env import make_slot_params
+
+
+def slots(n=4, instances=1):
+    return Slots([make_slot_params(n, EnvConfig()) for _ in range(instances)])
+
+
+def ep(slot, ok=True, step=0):
+    return Episode(slot, step, ok, ok, not ok, False, False, 10.0)
+
+
+def feed(cur, *episodes):
+    for e in episodes:
+        cur.on_episode(e)
+
+
+def test_gap_schedule_is_exactly_the_specs():
+    assert gap_schedule(GapScheduleConfig()) == [
+        2.0,
+        1.9,
+        1.8,
+        1.7,
+        1.6,
+        1.5,
+        1.4,
+        1.3,
+        1.2,
+        1.1,
+        1.0,
+        0.95,
+        0.9,
+        0.85,
+    ]
+
+
+def test_consecutive_rule_and_reset_on_failure():
+    c = SuccessCounter(1, "consecutive", streak=5)
+    assert [c.update(0, True) for _ in range(4)] == [False] * 4
+    assert not c.update(0, False) and c.count[0] == 0  # any other ending resets C
+    assert [c.update(0, True) for _ in range(5)] == [False] * 4 + [True]
+    assert c.count[0] == 0  # C <- 0 when the rule fires
+
+
+def test_window_rule():
+    c = SuccessCounter(1, "window", window=10, window_rate=0.8)
+    fired = [c.update(0, i % 5 != 0) for i in range(10)]  # 8 of 10
+    assert fired == [False] * 9 + [True] and len(c.recent[0]) == 0
+    with pytest.raises(ValueError, match="curriculum.advance"):
+        SuccessCounter(1, "sometimes")
+
+
+def test_bootstrap_k_decays_by_075_after_5_successes_then_gap_starts():
+    s = slots(2)
+    cur = Curriculum(CurriculumConfig(), s)
+    assert np.allclose(s.get("bootstrap_weight"), 1.0) and np.allclose(s.get("gap_width"), 2.0)
+    feed(cur, *[ep(0) for _ in range(5)])
+    assert cur.bootstrap.k[0] == pytest.approx(300.0) and cur.bootstrap.k[1] == 400.0
+    assert s.get("bootstrap_weight")[0] == pytest.approx(0.75)
+    feed(cur, ep(0), ep(0), ep(0, ok=False), *[ep(0) for _ in range(4)])
+    assert cur.bootstrap.k[0] == pytest.approx(300.0)  # the failure reset C
+    # 400 * 0.75^n < 1 first at n = 21: then k = 0 and the gap curriculum takes over
+    for _ in range(20):
+        feed(cur, *[ep(0) for _ in range(5)])
+    assert cur.bootstrap.k[0] == 0.0 and s.get("bootstrap_weight")[0] == 0.0
+    assert cur.phase[0] == 1 and cur.gap.gap[0] == 2.0
+    feed(cur, *[ep(0) for _ in range(5)])
+    assert cur.gap.gap[0] == pytest.approx(1.9) and s.get("gap_width")[0] == pytest.approx(1.9)
+    assert cur.gap.gap[1] == 2.0 and cur.phase[1] == 0  # slot 1 is on its own
+
+
+def test_ablation_presets():
+    for name, boot, gap, w, g in [
+        ("gap_only", False, True, 0.0, 2.0),
+        ("bootstrap_only", True, False, 1.0, 0.85),
+        ("end_to_end", False, False, 0.0, 0.85),
+    ]:
+        cfg = CurriculumConfig(name=name)
+        cfg.bootstrap.enabled, cfg.gap.enabled = boot, gap
+        s = slots(2)
+        cur = Curriculum(cfg, s)
+        assert np.allclose(s.get("bootstrap_weight"), w) and np.allclose(s.get("gap_width"), g)
+        feed(cur, *[ep(0) for _ in range(5)])
+        if name == "gap_only":
+            assert cur.gap.gap[0] == pytest.approx(1.9)
+        if name == "end_to_end":
+            assert cur.done
+
+
+def test_global_scope_moves_every_slot_together():
+    cfg = CurriculumConfig(scope="global")
+    s = slots(3, instances=2)
+    cur = Curriculum(cfg, s)
+    feed(cur, ep(0), ep(4), ep(5), ep(1), ep(2))
+    assert np.allclose(s.get("bootstrap_weight"), 0.75) and s.size == 6
+
+
+def test_state_survives_save_and_load():
+    s = slots(2)
+    cur = Curriculum(CurriculumConfig(), s)
+    feed(cur, *[ep(1) for _ in range(8)])
+    state = cur.state_dict()
+    s2 = slots(2)
+    cur2 = Curriculum(CurriculumConfig(), s2)
+    cur2.load_state_dict(state)
+    assert np.allclose(cur2.bootstrap.k, cur.bootstrap.k)
+    assert cur2.bootstrap.counter.count.tolist() == [0, 3]
+    assert np.allclose(s2.get("bootstrap_weight"), s.get("bootstrap_weight"))
+    with pytest.raises(ValueError, match="num_envs"):
+        Curriculum(CurriculumConfig(), slots(3)).load_state_dict(state)
+
+
+def test_finished_episodes_in_finishing_order():
+    e, t = 3, 4
+    done = torch.zeros(e, t, 1, dtype=torch.bool)
+    done[2, 1] = done[0, 3] = done[1, 1] = True
+    info = {
+        k: torch.zeros(e, t, 1, dtype=torch.bool)
+        for k in ("all_reached", "robot_collision", "obstacle_contact", "success")
+    }
+    info["all_reached"][1, 1] = info["success"][1, 1] = True
+    info["all_reached"][2, 1] = info["robot_collision"][2, 1] = True
+    info["time"] = torch.full((e, t, 1), 7.5)
+    batch = TensorDict(
+        {"next": {"done": done, "truncated": done & False, "info": info}}, batch_size=[e, t]
+    )
+    eps = finished_episodes(batch)
+    assert [(x.slot, x.step) for x in eps] == [(1, 1), (2, 1), (0, 3)]
+    assert [x.curriculum_success for x in eps] == [True, False, False]
+    assert eps[1].robot_collision and eps[0].success and eps[0].seconds == 7.5

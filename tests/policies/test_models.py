@@ -1,0 +1,33 @@
+import torch
+from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+from giveway.config import ModelConfig
+from giveway.env import GiveWayEnv
+from giveway.policies.models import OccupancyEncoder, make_actor, make_critic
+
+
+def test_encoders_map_80x80_to_64_features():
+    occ = (torch.rand(5, 2, 80, 80) < 0.1).to(torch.uint8)
+    for kind in ("patch", "conv"):
+        assert OccupancyEncoder(kind)(occ).shape == (5, 2, 64)
+
+
+def test_actor_is_decentralised_and_bounded_critic_centralised():
+    env = GiveWayEnv(num_envs=3, num_robots=2, seed=0)
+    actor = make_actor(ModelConfig(), env.full_action_spec, 2)
+    critic = make_critic(ModelConfig(), 2)
+    td = env.reset()
+    with set_exploration_type(ExplorationType.DETERMINISTIC):
+        a = actor(td.clone())
+        other = td.clone()
+        other["agents", "observation", "occupancy"][:, 1] = 1  # change robot 1 only
+        other["agents", "observation", "state"][:, 1] += 3.0
+        b = actor(other.clone())
+    act = a["agents", "action"]
+    assert act.shape == (3, 2, 2) and act.abs().max() <= 0.75
+    assert torch.equal(act[:, 0], b["agents", "action"][:, 0])  # robot 0 sees only itself
+    assert not torch.equal(act[:, 1], b["agents", "action"][:, 1])
+    va = critic(td.clone())["agents", "state_value"]
+    vb = critic(other.clone())["agents", "state_value"]
+    assert va.shape == (3, 2, 1) and not torch.equal(va[:, 0], vb[:, 0])  # sees both robots
+    env.close()

@@ -1,0 +1,210 @@
+import csv
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+import torch
+from hydra import compose, initialize_config_dir
+
+from giveway.training.checkpoint import CheckpointError, load_checkpoint
+from giveway.training.loop import train
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+TINY = [
+    "env.num_envs=4",
+    "algo.frames_per_batch=64",
+    "algo.total_frames=256",
+    "algo.minibatch_size=64",
+    "eval.every_batches=2",
+    "eval.episodes=2",
+    "eval.num_envs=2",
+    "env.episode_seconds=3.0",
+    "checkpoint_every=1",
+    "progress=false",
+    "algo.torch_threads=1",
+]
+
+
+def cfg(tmp_path, *overrides):
+    with initialize_config_dir(config_dir=os.path.join(ROOT, "conf"), version_base="1.3"):
+        return compose("config", overrides=[*TINY, f"run_dir={tmp_path}", *overrides])
+
+
+def scalars(run_dir, name):
+    with open(os.path.join(run_dir, "logs", "scalars", f"{name}.csv")) as f:
+        return [(int(s), float(v)) for s, v in csv.reader(f)]
+
+
+@pytest.mark.parametrize("name", ["bootstrap_gap", "gap_only", "bootstrap_only", "end_to_end"])
+def test_each_curriculum_runs_end_to_end_and_writes_csv(tmp_path, name):
+    run_dir = train(cfg(tmp_path, f"curriculum={name}"))
+    frames = [s for s, _ in scalars(run_dir, "frames")]
+    assert frames == [64, 128, 192, 256]
+    for key in (
+        "train/loss_objective",
+        "train/loss_critic",
+        "curriculum/k_mean",
+        "curriculum/gap_mean",
+        "time/fps",
+        "eval/success",
+    ):
+        assert scalars(run_dir, key), key
+    k = scalars(run_dir, "curriculum/k_mean")[-1][1]
+    gap = scalars(run_dir, "curriculum/gap_mean")[-1][1]
+    assert (k > 0) == name.startswith("bootstrap")
+    assert gap == (2.0 if name in ("bootstrap_gap", "gap_only") else 0.85)
+    ckpt = load_checkpoint(run_dir / "checkpoint.pt")
+    assert ckpt["counters"]["frames"] == 256 and ckpt["curriculum"]["name"] == name
+
+
+def test_resume_continues_counters_and_curriculum(tmp_path):
+    c = cfg(tmp_path, "curriculum.streak=1")  # the curriculum moves on every success
+    train(c)
+    first = load_checkpoint(tmp_path / "checkpoint.pt")
+    c2 = cfg(
+        tmp_path,
+        "curriculum.streak=1",
+        f"resume={tmp_path / 'checkpoint.pt'}",
+        "algo.total_frames=512",
+    )
+    train(c2)
+    second = load_checkpoint(tmp_path / "checkpoint.pt")
+    assert first["counters"]["frames"] == 256 and second["counters"]["frames"] == 512
+    assert second["counters"]["batches"] == 8
+    k1, k2 = first["curriculum"]["bootstrap"]["k"], second["curriculum"]["bootstrap"]["k"]
+    assert all(b <= a for a, b in zip(k1, k2, strict=True))  # never restarts at k0
+    frames = [s for s, _ in scalars(tmp_path, "frames")]
+    assert frames[-4:] == [320, 384, 448, 512]
+
+
+def test_executed_action_is_mixed_but_ppo_stores_the_policys(tmp_path):
+    from giveway.env import GiveWayEnv
+
+    env = GiveWayEnv(num_envs=1, num_robots=1, seed=0, gap_width=2.0)
+    env.reset()
+    env.place(0, [[-4.0, 0.0, 0.0]], goals=[[4.0, 0.0]])
+    env.set_slot_params(bootstrap_weight=0.5)
+    td = env.observation().set(("agents", "action"), torch.zeros(1, 1, 2))
+    out = env.step(td)
+    assert torch.equal(out["agents", "action"], torch.zeros(1, 1, 2))  # what PPO learns from
+    v = out["next", "agents", "info", "velocity"][0, 0, 0].item()
+    assert v == pytest.approx(0.5 * 0.75, abs=0.01)  # what ran: 0 + 0.5 x prior (full speed)
+
+
+@pytest.mark.parametrize(
+    "overrides, message",
+    [
+        (["algo.minibatch_size=100000"], "algo.minibatch_size=100000 is larger than a batch"),
+        (["algo.frames_per_batch=66"], "not a multiple of env.num_envs=4"),
+        (["resume=/nonexistent/checkpoint.pt"], "checkpoint /nonexistent/checkpoint.pt not found"),
+        (["curriculum.scope=galaxy"], "curriculum.scope"),
+        (["+algo.learning_rate=1"], "config.algo.learning_rate"),
+    ],
+)
+def test_bad_configs_fail_with_one_clear_line(tmp_path, overrides, message):
+    r = subprocess.run(
+        [sys.executable, "experiments/train.py", *TINY, f"run_dir={tmp_path}", *overrides],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode == 2, r.stderr[-2000:]
+    errors = [line for line in r.stderr.splitlines() if line.startswith("error:")]
+    assert len(errors) == 1 and message in errors[0], r.stderr[-2000:]
+    assert "Traceback" not in r.stderr
+
+
+def test_unknown_curriculum_lists_the_known_ones(tmp_path):
+    r = subprocess.run(
+        [sys.executable, "experiments/train.py", "curriculum=magic", f"run_dir={tmp_path}"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode != 0 and "bootstrap_gap" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_incompatible_checkpoint_is_refused(tmp_path):
+    train(cfg(tmp_path / "a"))
+    with pytest.raises(CheckpointError, match="does not fit this config"):
+        train(
+            cfg(
+                tmp_path / "b",
+                f"resume={tmp_path / 'a' / 'checkpoint.pt'}",
+                "model.map_features=32",
+            )
+        )
+
+
+def test_sigkill_then_resume_loses_at_most_one_interval(tmp_path):
+    run = [
+        sys.executable,
+        "experiments/train.py",
+        *TINY,
+        f"run_dir={tmp_path}",
+        "algo.total_frames=100000",
+    ]
+    proc = subprocess.Popen(run, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    ckpt = tmp_path / "checkpoint.pt"
+    deadline = time.time() + 90
+    while time.time() < deadline:
+        if ckpt.exists() and load_checkpoint(ckpt)["counters"]["batches"] >= 3:
+            break
+        time.sleep(0.2)
+    logged = max(s for s, _ in scalars(tmp_path, "frames"))
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    saved = load_checkpoint(ckpt)  # never a torn file: written atomically
+    assert logged - saved["counters"]["frames"] <= 2 * 64  # at most one interval (+ in flight)
+    r = subprocess.run(
+        [
+            *run[:-1],
+            "algo.total_frames=" + str(saved["counters"]["frames"] + 128),
+            f"resume={ckpt}",
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode == 0, r.stderr[-2000:]
+    after = load_checkpoint(ckpt)
+    assert after["counters"]["frames"] == saved["counters"]["frames"] + 128
+    assert after["curriculum"]["total_episodes"] >= saved["curriculum"]["total_episodes"]
+
+
+def test_wandb_logger_offline(tmp_path, monkeypatch):
+    monkeypatch.setenv("WANDB_SILENT", "true")
+    run_dir = train(cfg(tmp_path, "logger=wandb", "algo.total_frames=128"))
+    runs = list((run_dir / "wandb").glob("offline-run-*"))
+    assert runs and any(p.suffix == ".wandb" for p in runs[0].iterdir())
+
+
+def test_multirun_sweep_through_the_local_launcher(tmp_path):
+    r = subprocess.run(
+        [
+            sys.executable,
+            "experiments/train.py",
+            "-m",
+            *TINY,
+            "algo.total_frames=128",
+            "curriculum=end_to_end,gap_only",
+            "seed=0,1",
+            "hydra/launcher=local",
+            "hydra.launcher.n_jobs=1",
+            f"run_dir={tmp_path}/" + "${curriculum.name}/s${seed}",
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert r.returncode == 0, r.stderr[-3000:]
+    for name in ("end_to_end", "gap_only"):
+        for seed in (0, 1):
+            assert (tmp_path / name / f"s{seed}" / "checkpoint.pt").exists()
