@@ -16,7 +16,6 @@ import torch
 from omegaconf import OmegaConf
 from torchrl.collectors import Collector, MultiSyncCollector
 from torchrl.envs import RewardSum, TransformedEnv
-from torchrl.objectives import ValueEstimators
 from torchrl.record.loggers import Logger, get_logger
 from tqdm import tqdm
 
@@ -179,9 +178,6 @@ def train(config: Any) -> Path:
     curriculum = make_curriculum(cfg.curriculum, slots)
     local_env = _make_env(cfg, params[0], cfg.seed)
     learner = make_learner(cfg.model, cfg.algo, local_env.base_env)
-    learner.loss.make_value_estimator(
-        ValueEstimators.MAGAE, gamma=cfg.algo.gamma, lmbda=cfg.algo.lmbda, shifted=True
-    )
     counters = {"frames": 0, "batches": 0, "seconds": 0.0, "target_frames": None}
     if resume is not None:
         try:

@@ -11,6 +11,7 @@ import torch
 from torchrl.data import LazyTensorStorage, ReplayBuffer
 from torchrl.data.replay_buffers.samplers import SamplerWithoutReplacement
 from torchrl.modules import RunningValueNorm
+from torchrl.objectives import ValueEstimators
 from torchrl.objectives.multiagent import MAPPOLoss
 
 from giveway.config import AlgoConfig, ModelConfig
@@ -50,7 +51,10 @@ def make_learner(model: ModelConfig, algo: AlgoConfig, env: GiveWayEnv) -> Learn
         done=("agents", "done"),
         terminated=("agents", "terminated"),
     )
-    loss.make_value_estimator(gamma=algo.gamma, lmbda=algo.lmbda)
+
+    # MultiAgentGAE, not `shifted`: that reads a slot's next value off the following step,
+    # which after a time-out is the value of the next episode's start
+    loss.make_value_estimator(ValueEstimators.MAGAE, gamma=algo.gamma, lmbda=algo.lmbda)
     optimizer = torch.optim.Adam(loss.parameters(), lr=algo.lr)
     buffer = ReplayBuffer(
         storage=LazyTensorStorage(algo.frames_per_batch * max(1, algo.workers)),
