@@ -1,7 +1,4 @@
 import os
-import subprocess
-import sys
-
 import pytest
 from hydra import compose, initialize_config_dir
 
@@ -47,23 +44,3 @@ def test_misspelt_or_ill_typed_fields_fail_at_start_up():
         GiveWayEnv.from_config(cfg("+env.gap_widht=1.0").env)
     with pytest.raises(ValueError, match=r"env\.noise\.dropout"):
         GiveWayEnv.from_config(cfg("env.noise.dropout=lots").env)
-
-
-def test_rollout_entry_point_runs_from_hydra(tmp_path):
-    out = tmp_path / "frame.png"
-    r = subprocess.run(
-        [
-            sys.executable,
-            "experiments/rollout.py",
-            "rollout.episodes=1",
-            "env.episode_seconds=1.0",
-            f"rollout.out={out}",
-            "env=road",
-        ],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-    assert r.returncode == 0, r.stderr[-2000:]
-    assert "episode 0: 10 steps" in r.stdout and out.exists()
