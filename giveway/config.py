@@ -105,7 +105,7 @@ class ModelConfig:
     encoder: str = "patch"  # patch (8x8 patch embedding) | conv (3 x 5x5 stride-2)
     map_features: int = 64
     hidden: list[int] = field(default_factory=lambda: [256, 256])
-    init_scale: float = 0.5  # initial policy std (biased softplus)
+    init_scale: float = 0.3  # initial policy scale (pre-tanh, biased softplus)
 
 
 @dataclass
@@ -120,7 +120,7 @@ class AlgoConfig:
     gamma: float = 0.99
     lmbda: float = 0.95
     clip_epsilon: float = 0.2
-    entropy_coeff: float = 0.01
+    entropy_coeff: float = 0.001
     critic_coeff: float = 1.0
     max_grad_norm: float = 1.0
     value_norm: bool = True  # RunningValueNorm on the critic's targets

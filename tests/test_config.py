@@ -44,3 +44,23 @@ def test_misspelt_or_ill_typed_fields_fail_at_start_up():
         GiveWayEnv.from_config(cfg("+env.gap_widht=1.0").env)
     with pytest.raises(ValueError, match=r"env\.noise\.dropout"):
         GiveWayEnv.from_config(cfg("env.noise.dropout=lots").env)
+
+
+def test_launchers_compose_for_local_and_slurm_sweeps():
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        local = compose("config", overrides=["hydra/launcher=local"], return_hydra_config=True)
+        slurm = compose("config", overrides=["hydra/launcher=slurm"], return_hydra_config=True)
+    assert "joblib" in local.hydra.launcher._target_.lower() and local.hydra.launcher.n_jobs == 2
+    assert "SlurmLauncher" in slurm.hydra.launcher._target_
+    assert slurm.hydra.launcher.cpus_per_task == 2
+    assert local.hydra.job.chdir is False
+
+
+def test_train_config_schema_accepts_every_curriculum_preset():
+    from giveway.config import TrainConfig, structured
+
+    for name in ("bootstrap_gap", "gap_only", "bootstrap_only", "end_to_end"):
+        c = structured(TrainConfig, cfg(f"curriculum={name}"), "config")
+        assert c.curriculum.name == name and c.run_dir == f"runs/{name}/seed0"
+    c = structured(TrainConfig, cfg("curriculum=bootstrap_only"), "config")
+    assert c.curriculum.bootstrap.enabled and not c.curriculum.gap.enabled

@@ -6,7 +6,7 @@ lr: 3.0e-4
 gamma: 0.99
 lmbda: 0.95
 clip_epsilon: 0.2
-entropy_coeff: 0.01
+entropy_coeff: 0.001
 critic_coeff: 1.0
 max_grad_norm: 1.0
 value_norm: true

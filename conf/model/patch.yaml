@@ -2,4 +2,4 @@
 encoder: patch
 map_features: 64
 hidden: [256, 256]
-init_scale: 0.5
+init_scale: 0.3

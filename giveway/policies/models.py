@@ -97,19 +97,23 @@ class AgentFeatures(nn.Module):
 OBS_KEYS = [("agents", "observation", "state"), ("agents", "observation", "occupancy")]
 
 
+def _head(cfg: ModelConfig, outputs: int, num_robots: int, centralized: bool) -> MultiAgentMLP:
+    """Per-robot MLP over the robots' features, parameters shared across robots."""
+    return MultiAgentMLP(
+        n_agent_inputs=6 + cfg.map_features,
+        n_agent_outputs=outputs,
+        n_agents=num_robots,
+        centralized=centralized,
+        share_params=True,
+        num_cells=list(cfg.hidden),
+        activation_class=nn.Tanh,
+    )
+
+
 def make_actor(cfg: ModelConfig, action_spec: Composite, num_robots: int) -> ProbabilisticActor:
     """Decentralised shared actor: TanhNormal over (v, w) within the action bounds."""
     feat = TensorDictModule(AgentFeatures(cfg), in_keys=OBS_KEYS, out_keys=[("agents", "pfeat")])
-    head = MultiAgentMLP(
-        n_agent_inputs=6 + cfg.map_features,
-        n_agent_outputs=4,
-        n_agents=num_robots,
-        centralized=False,
-        share_params=True,
-        depth=len(cfg.hidden),
-        num_cells=cfg.hidden[0],
-        activation_class=nn.Tanh,
-    )
+    head = _head(cfg, 4, num_robots, centralized=False)
     params = TensorDictModule(
         nn.Sequential(
             head, NormalParamExtractor(scale_mapping=f"biased_softplus_{cfg.init_scale}")
@@ -133,16 +137,7 @@ def make_actor(cfg: ModelConfig, action_spec: Composite, num_robots: int) -> Pro
 def make_critic(cfg: ModelConfig, num_robots: int) -> TensorDictSequential:
     """Centralised critic: every robot's features in, one value per robot out."""
     feat = TensorDictModule(AgentFeatures(cfg), in_keys=OBS_KEYS, out_keys=[("agents", "vfeat")])
-    head = MultiAgentMLP(
-        n_agent_inputs=6 + cfg.map_features,
-        n_agent_outputs=1,
-        n_agents=num_robots,
-        centralized=True,
-        share_params=True,
-        depth=len(cfg.hidden),
-        num_cells=cfg.hidden[0],
-        activation_class=nn.Tanh,
-    )
+    head = _head(cfg, 1, num_robots, centralized=True)
     value = TensorDictModule(
         head, in_keys=[("agents", "vfeat")], out_keys=[("agents", "state_value")]
     )
