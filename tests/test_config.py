@@ -1,4 +1,5 @@
 import os
+
 import pytest
 from hydra import compose, initialize_config_dir
 

@@ -211,8 +211,9 @@ def test_multirun_sweep_through_the_local_launcher(tmp_path):
 
 
 def test_multi_process_collector_feeds_every_workers_slots(tmp_path):
-    run_dir = train(cfg(tmp_path, "algo.collector=multi_sync", "algo.workers=2",
-                        "curriculum.streak=1"))
+    run_dir = train(
+        cfg(tmp_path, "algo.collector=multi_sync", "algo.workers=2", "curriculum.streak=1")
+    )
     state = load_checkpoint(run_dir / "checkpoint.pt")
     assert state["counters"]["frames"] == 256 and state["curriculum"]["units"] == 8
     assert [s for s, _ in scalars(run_dir, "frames")] == [128, 256]
