@@ -123,7 +123,8 @@ class AlgoConfig:
     entropy_coeff: float = 0.001
     critic_coeff: float = 1.0
     max_grad_norm: float = 1.0
-    value_norm: bool = True  # RunningValueNorm on the critic's targets
+    reward_scale: float = 0.001  # rewards x this for the optimiser (logs stay in SPEC units)
+    value_norm: bool = False  # RunningValueNorm inside MAPPOLoss
     collector: str = "single"  # single | multi_sync (worker processes)
     workers: int = 2  # for multi_sync
     torch_threads: int = 2

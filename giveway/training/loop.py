@@ -15,7 +15,7 @@ import numpy as np
 import torch
 from omegaconf import OmegaConf
 from torchrl.collectors import Collector, MultiSyncCollector
-from torchrl.envs import RewardSum, TransformedEnv
+from torchrl.envs import Compose, RewardScaling, RewardSum, TransformedEnv
 from torchrl.record.loggers import Logger, get_logger
 from tqdm import tqdm
 

@@ -58,6 +58,9 @@ def test_each_curriculum_runs_end_to_end_and_writes_csv(tmp_path, name):
     assert gap == (2.0 if name in ("bootstrap_gap", "gap_only") else 0.85)
     ckpt = load_checkpoint(run_dir / "checkpoint.pt")
     assert ckpt["counters"]["frames"] == 256 and ckpt["curriculum"]["name"] == name
+    # 3 s episodes time out: 30 steps x 0.1 delay x 2 robots, plus wall contact at most 30 %
+    returns = [v for _, v in scalars(run_dir, "train/episode_return")]
+    assert returns and all(-6.0 * 1.3 - 1e-3 <= r <= -6.0 + 1e-3 for r in returns)  # SPEC units
 
 
 def test_resume_continues_counters_and_curriculum(tmp_path):
