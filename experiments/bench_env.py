@@ -2,6 +2,9 @@
 
 One process, one torch thread. One env-step = every robot of one env advanced 0.1 s, full
 observations included (the 6-float state and the 80 x 80 occupancy map of each robot).
+The headline row is the training setting (`privileged_info=False`, `compact_obs=False`:
+training needs the episode facts under ("next", "info"), which compact_obs drops); the
+other rows show what privileged info costs and what compact_obs would save.
 Each figure is the median of interleaved rounds. VMAS's `give_way` scenario (the nearest
 public peer, `pip install -e .[bench]`) runs through TorchRL's `VmasEnv` and the same
 collector at the same batch sizes. Prints one JSON object a line; `make bench` writes them
@@ -43,7 +46,9 @@ def machine() -> str:
     return f"{cpu}, {os.cpu_count()} cores, torch threads {torch.get_num_threads()}"
 
 
-def measure(make: Callable[[int], EnvBase], num_envs: int, seconds: float) -> float:
+def measure(
+    make: Callable[[int], EnvBase], num_envs: int, seconds: float, compact: bool = False
+) -> float:
     env = make(num_envs)
     frames = num_envs * STEPS_PER_BATCH
     collector = Collector(
@@ -51,7 +56,7 @@ def measure(make: Callable[[int], EnvBase], num_envs: int, seconds: float) -> fl
         RandomPolicy(env.full_action_spec),
         frames_per_batch=frames,
         total_frames=-1,
-        compact_obs=True,
+        compact_obs=compact,
     )
     batches = iter(collector)
     next(batches)  # warm-up: first reset, buffer allocation
@@ -88,20 +93,22 @@ def main() -> None:
     args = ap.parse_args()
     torch.set_num_threads(1)
     where = machine()
+    # first row per size: as training runs it (no privileged info, compact_obs off)
     impls: list[tuple[str, dict, Callable[[int], EnvBase]]] = [
-        ("giveway", {"privileged_info": False}, giveway(False)),
-        ("giveway", {"privileged_info": True}, giveway(True)),
+        ("giveway", {"privileged_info": False, "compact_obs": False}, giveway(False)),
+        ("giveway", {"privileged_info": True, "compact_obs": False}, giveway(True)),
+        ("giveway", {"privileged_info": False, "compact_obs": True}, giveway(False)),
     ]
     if not args.no_vmas:
         if importlib.util.find_spec("vmas") is not None:
-            impls.append(("vmas", {"scenario": "give_way"}, vmas))
+            impls.append(("vmas", {"scenario": "give_way", "compact_obs": False}, vmas))
         else:
             print(json.dumps({"impl": "vmas", "skipped": "vmas not installed ([bench] extra)"}))
     for n in args.num_envs:
         rates: list[list[float]] = [[] for _ in impls]
         for _ in range(args.rounds):  # interleaved, so load changes hit every impl alike
-            for i, (_, _, make) in enumerate(impls):
-                rates[i].append(measure(make, n, args.seconds))
+            for i, (_, extra, make) in enumerate(impls):
+                rates[i].append(measure(make, n, args.seconds, extra["compact_obs"]))
         for (name, extra, _), runs in zip(impls, rates, strict=True):
             row = {
                 "impl": name,
