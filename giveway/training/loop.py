@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import random
 import time
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -15,12 +16,12 @@ import numpy as np
 import torch
 from omegaconf import OmegaConf
 from torchrl.collectors import Collector, MultiSyncCollector
-from torchrl.envs import Compose, RewardScaling, RewardSum, TransformedEnv
+from torchrl.envs import RewardSum, TransformedEnv
 from torchrl.record.loggers import Logger, get_logger
 from tqdm import tqdm
 
 from giveway.config import TrainConfig, replace, structured
-from giveway.curricula import Curriculum, Slots, make_curriculum
+from giveway.curricula import Curriculum, Hook, Slots, make_curriculum
 from giveway.env import GiveWayEnv, make_slot_params
 from giveway.evaluation.rollouts import run_episodes
 from giveway.training.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
@@ -159,8 +160,11 @@ def _batch_metrics(batch: Any, curriculum: Curriculum) -> dict[str, float]:
     return out
 
 
-def train(config: Any) -> Path:
-    """Train from a (Hydra or dataclass) config; returns the run directory."""
+def train(config: Any, hooks: Sequence[Hook] = ()) -> Path:
+    """Train from a (Hydra or dataclass) config; returns the run directory.
+
+    `hooks` are called after the curriculum (itself a hook) at every batch, evaluation and at
+    the end; their `log()` scalars are logged and their state is checkpointed."""
     cfg = structured(TrainConfig, config, "config")
     check(cfg)
     cfg.env = replace(cfg.env, privileged_info=False)  # the prior runs inside the env
@@ -176,6 +180,7 @@ def train(config: Any) -> Path:
     params = [make_slot_params(cfg.env.num_envs, cfg.env) for _ in range(workers)]
     slots = Slots(params)
     curriculum = make_curriculum(cfg.curriculum, slots)
+    all_hooks: list[Hook] = [curriculum, *hooks]
     local_env = _make_env(cfg, params[0], cfg.seed)
     learner = make_learner(cfg.model, cfg.algo, local_env.base_env)
     counters = {"frames": 0, "batches": 0, "seconds": 0.0, "target_frames": None}
@@ -184,6 +189,8 @@ def train(config: Any) -> Path:
             learner.loss.load_state_dict(resume["loss"])
             learner.optimizer.load_state_dict(resume["optimizer"])
             curriculum.load_state_dict(resume["curriculum"])
+            for i, hook in enumerate(hooks):
+                hook.load_state_dict(resume.get("hooks", [{}] * len(hooks))[i])
         except (RuntimeError, ValueError, KeyError) as err:
             raise CheckpointError(
                 f"checkpoint {cfg.resume} does not fit this config: {str(err).splitlines()[0]}"
@@ -226,6 +233,7 @@ def train(config: Any) -> Path:
                 "optimizer": learner.optimizer.state_dict(),
                 "actor": learner.actor.state_dict(),
                 "curriculum": curriculum.state_dict(),
+                "hooks": [hook.state_dict() for hook in hooks],
                 "counters": counters,
                 "rng": _rng_state([local_env.base_env]),
                 "config": OmegaConf.to_container(OmegaConf.structured(cfg)),
@@ -245,7 +253,8 @@ def train(config: Any) -> Path:
     try:
         for batch in collector:
             t_update = time.perf_counter()
-            curriculum.on_batch_collected(batch)
+            for hook in all_hooks:
+                hook.on_batch_collected(batch)
             metrics = _batch_metrics(batch, curriculum)
             metrics |= _update(learner, batch, cfg)
             if workers > 1:
@@ -254,7 +263,8 @@ def train(config: Any) -> Path:
             counters["frames"] += batch.numel()
             counters["batches"] += 1
             counters["seconds"] = seconds0 + t_end - start
-            metrics |= curriculum.log()
+            for hook in all_hooks:
+                metrics |= hook.log()
             metrics |= {
                 "time/collect_s": t_update - t_collect,
                 "time/update_s": t_end - t_update,
@@ -265,7 +275,8 @@ def train(config: Any) -> Path:
             if counters["batches"] % cfg.eval.every_batches == 0:
                 res = run_episodes(eval_env, learner.actor, cfg.eval.episodes).as_dict("eval/")
                 metrics |= res
-                curriculum.on_evaluation_end(res)
+                for hook in all_hooks:
+                    hook.on_evaluation_end(res)
                 if counters["target_frames"] is None and res["eval/success"] >= 95.0:
                     counters["target_frames"] = counters["frames"]
                     metrics["eval/target_reached_minutes"] = counters["seconds"] / 60
@@ -286,7 +297,8 @@ def train(config: Any) -> Path:
             t_collect = time.perf_counter()
     finally:
         checkpoint()
-        curriculum.on_train_end()
+        for hook in all_hooks:
+            hook.on_train_end()
         bar.close()
         collector.shutdown()
         eval_env.close()

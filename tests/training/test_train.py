@@ -220,3 +220,33 @@ def test_multi_process_collector_feeds_every_workers_slots(tmp_path):
     state = load_checkpoint(run_dir / "checkpoint.pt")
     assert state["counters"]["frames"] == 256 and state["curriculum"]["units"] == 8
     assert [s for s, _ in scalars(run_dir, "frames")] == [128, 256]
+
+
+def test_user_hooks_are_called_logged_and_checkpointed(tmp_path):
+    from giveway.curricula import Hook
+
+    class Counting(Hook):
+        def __init__(self):
+            self.batches = self.evals = self.ended = 0
+
+        def on_batch_collected(self, batch):
+            self.batches += 1
+
+        def on_evaluation_end(self, metrics):
+            self.evals += 1
+            assert "eval/success" in metrics
+
+        def on_train_end(self):
+            self.ended += 1
+
+        def state_dict(self):
+            return {"batches": self.batches}
+
+        def log(self):
+            return {"custom/batches": float(self.batches)}
+
+    hook = Counting()
+    run_dir = train(cfg(tmp_path), hooks=[hook])
+    assert (hook.batches, hook.evals, hook.ended) == (4, 2, 1)
+    assert scalars(run_dir, "custom/batches")[-1] == (256, 4.0)
+    assert load_checkpoint(run_dir / "checkpoint.pt")["hooks"] == [{"batches": 4}]
