@@ -16,7 +16,7 @@ import numpy as np
 import torch
 from omegaconf import OmegaConf
 from torchrl.collectors import Collector, MultiSyncCollector
-from torchrl.envs import RewardSum, TransformedEnv
+from torchrl.envs import Compose, RewardScaling, RewardSum, TransformedEnv
 from torchrl.record.loggers import Logger, get_logger
 from tqdm import tqdm
 
@@ -72,9 +72,16 @@ def check(cfg: TrainConfig) -> None:
 
 
 def _make_env(cfg: TrainConfig, params: Any, seed: int) -> TransformedEnv:
+    """The training env: episode returns summed in SPEC units (for the logs), then rewards
+    scaled for the optimiser (with a +1000 goal, raw values are too large for Adam's steps)."""
     env = GiveWayEnv(config=cfg.env, reward=cfg.reward, seed=seed, slot_params=params, device=None)
+    key = ("agents", "reward")
     return TransformedEnv(
-        env, RewardSum(in_keys=[("agents", "reward")], out_keys=[("agents", "episode_reward")])
+        env,
+        Compose(
+            RewardSum(in_keys=[key], out_keys=[("agents", "episode_reward")]),
+            RewardScaling(loc=0.0, scale=cfg.algo.reward_scale, in_keys=[key]),
+        ),
     )
 
 

@@ -250,3 +250,15 @@ def test_user_hooks_are_called_logged_and_checkpointed(tmp_path):
     assert (hook.batches, hook.evals, hook.ended) == (4, 2, 1)
     assert scalars(run_dir, "custom/batches")[-1] == (256, 4.0)
     assert load_checkpoint(run_dir / "checkpoint.pt")["hooks"] == [{"batches": 4}]
+
+
+def test_training_env_scales_rewards_but_logs_spec_units():
+    from giveway.config import TrainConfig
+    from giveway.env import make_slot_params
+    from giveway.training.loop import _make_env
+
+    c = TrainConfig()
+    env = _make_env(c, make_slot_params(2, c.env), 0)
+    td = env.rand_step(env.reset())
+    assert torch.allclose(td["next", "agents", "reward"], torch.tensor(-0.1 * 0.001), atol=4e-5)
+    assert torch.allclose(td["next", "agents", "episode_reward"], torch.tensor(-0.1), atol=0.04)
