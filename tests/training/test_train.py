@@ -258,7 +258,7 @@ def test_training_env_scales_rewards_but_logs_spec_units():
     from giveway.training.loop import _make_env
 
     c = TrainConfig()
-    env = _make_env(c, make_slot_params(2, c.env), 0)
+    env = _make_env(c, make_slot_params(c.env.num_envs, c.env), 0)
     td = env.rand_step(env.reset())
     assert torch.allclose(td["next", "agents", "reward"], torch.tensor(-0.1 * 0.001), atol=4e-5)
     assert torch.allclose(td["next", "agents", "episode_reward"], torch.tensor(-0.1), atol=0.04)
