@@ -30,7 +30,7 @@ from giveway.config import EnvConfig, RewardConfig, replace, structured
 from giveway.policies.prior import PriorController
 from giveway.sim.episode import sample_episode as draw_episode
 from giveway.sim.episode import separation_bounds
-from giveway.sim.geometry import LAYOUTS, Scene, footprint_corners
+from giveway.sim.geometry import LAYOUTS, Scene
 from giveway.sim.noise import corrupt_maps
 from giveway.sim.occupancy import OccupancyMapper
 from giveway.sim.render import render_scene
@@ -528,8 +528,3 @@ class GiveWayEnv(EnvBase):
             super().close(raise_if_closed=raise_if_closed)
         except TypeError:  # older signature
             super().close()
-
-    @property
-    def footprints(self) -> np.ndarray:
-        """Corners [num_envs, num_robots, 4, 2] of every robot's footprint."""
-        return footprint_corners(self.world.pose)

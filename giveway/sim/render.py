@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from giveway.sim.geometry import Scene, footprint_corners
+from giveway.sim.geometry import Scene
 from giveway.sim.occupancy import OccupancyMapper
 
 BACKGROUND = (255, 255, 255)
@@ -51,6 +51,3 @@ def render_scene(
         img[body] = col
         img[body & (u > 0.35)] = (col * 0.6).astype(np.uint8)
     return img[::-1].copy()  # y up
-
-
-__all__ = ["render_scene", "robot_colour", "footprint_corners"]
