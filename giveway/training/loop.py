@@ -208,7 +208,7 @@ def train(config: Any, hooks: Sequence[Hook] = ()) -> Path:
     kw = dict(
         frames_per_batch=cfg.algo.frames_per_batch * workers,
         total_frames=-1,
-        compact_obs=False,
+        compact_obs=False,  # it would drop ("next", "info"): the episode facts at the end
         auto_register_policy_transforms=False,
     )
     if workers == 1:
