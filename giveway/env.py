@@ -245,7 +245,6 @@ class GiveWayEnv(EnvBase):
             agents=Composite(
                 done=Unbounded((*ar, 1), **flag),
                 terminated=Unbounded((*ar, 1), **flag),
-                truncated=Unbounded((*ar, 1), **flag),
                 shape=ar,
             ),
             shape=(n,),
@@ -438,7 +437,6 @@ class GiveWayEnv(EnvBase):
             "observation": {"state": t(self.obs_state), "occupancy": t(self.obs_map)},
             "done": done.unsqueeze(1).expand(expand).clone(),
             "terminated": term.unsqueeze(1).expand(expand).clone(),
-            "truncated": trunc.unsqueeze(1).expand(expand).clone(),
         }
         if rewards is not None:
             agents["reward"] = t(rewards[..., None].astype(np.float32))
