@@ -30,29 +30,36 @@ def run_episodes(
     episodes: int,
     deterministic: bool = True,
 ) -> Outcomes:
-    """Step `env` with `policy` until `episodes` episodes have finished (the first ones to
-    finish count); finished slots are reset and go on."""
+    """Step `env` with `policy` until each of its slots has finished its share of `episodes`
+    (ceil(episodes / num_envs) each; finished slots reset and go on).
+
+    Counting each slot's first episodes, rather than the first episodes to end anywhere, keeps
+    short outcomes (collisions) from crowding out long ones, and makes every method meet the
+    same per-slot start draws."""
+    if episodes < 1:
+        raise ValueError(f"episodes must be >= 1, got {episodes}")
     kind = ExplorationType.DETERMINISTIC if deterministic else ExplorationType.RANDOM
+    slots = int(env.batch_size.numel()) if env.batch_size else 1
+    quota = -(-episodes // slots)
+    seen = torch.zeros(slots, dtype=torch.long)
     counts = {"success": 0, "rc": 0, "oc": 0, "timeout": 0}
-    seen = 0
     with set_exploration_type(kind):
         td = env.reset()
-        while seen < episodes:
+        while bool((seen < quota).any()):
             td, nxt = env.step_and_maybe_reset(policy(td))
-            done = td["next", "done"].reshape(-1)
+            done = td["next", "done"].reshape(-1) & (seen < quota)
             if done.any():
                 info = td["next", "info"]
-                idx = done.nonzero().flatten()[: episodes - seen]
-                counts["success"] += int(info["success"].reshape(-1)[idx].sum())
-                counts["rc"] += int(info["robot_collision"].reshape(-1)[idx].sum())
-                counts["oc"] += int(info["obstacle_contact"].reshape(-1)[idx].sum())
-                counts["timeout"] += int(td["next", "truncated"].reshape(-1)[idx].sum())
-                seen += idx.numel()
+                for name, key in (
+                    ("success", "success"),
+                    ("rc", "robot_collision"),
+                    ("oc", "obstacle_contact"),
+                ):
+                    counts[name] += int(info[key].reshape(-1)[done].sum())
+                counts["timeout"] += int(td["next", "truncated"].reshape(-1)[done].sum())
+                seen += done.long()
             td = nxt
+    total = int(seen.sum())
     return Outcomes(
-        seen,
-        100.0 * counts["success"] / max(seen, 1),
-        counts["rc"],
-        counts["oc"],
-        counts["timeout"],
+        total, 100.0 * counts["success"] / total, counts["rc"], counts["oc"], counts["timeout"]
     )
