@@ -139,11 +139,11 @@ hydra:
     - algo.total_frames=128
     - curriculum=end_to_end,gap_only
     - seed=0,1
-    - run_dir=/tmp/pytest-of-root/pytest-14/test_multirun_sweep_through_th0/${curriculum.name}/s${seed}
+    - run_dir=/tmp/pytest-of-root/pytest-16/test_multirun_sweep_through_th0/${curriculum.name}/s${seed}
   job:
     name: train
     chdir: false
-    override_dirname: algo.frames_per_batch=64,algo.minibatch_size=64,algo.torch_threads=1,algo.total_frames=128,algo.total_frames=256,checkpoint_every=1,curriculum=end_to_end,gap_only,env.episode_seconds=3.0,env.num_envs=4,eval.episodes=2,eval.every_batches=2,eval.num_envs=2,progress=false,run_dir=/tmp/pytest-of-root/pytest-14/test_multirun_sweep_through_th0/${curriculum.name}/s${seed},seed=0,1
+    override_dirname: algo.frames_per_batch=64,algo.minibatch_size=64,algo.torch_threads=1,algo.total_frames=128,algo.total_frames=256,checkpoint_every=1,curriculum=end_to_end,gap_only,env.episode_seconds=3.0,env.num_envs=4,eval.episodes=2,eval.every_batches=2,eval.num_envs=2,progress=false,run_dir=/tmp/pytest-of-root/pytest-16/test_multirun_sweep_through_th0/${curriculum.name}/s${seed},seed=0,1
     id: ???
     num: ???
     config_name: config
@@ -228,6 +228,7 @@ model:
   - 256
   - 256
   init_scale: 0.3
+  tanh_loc: true
 algo:
   frames_per_batch: 64
   total_frames: 128
@@ -240,6 +241,7 @@ algo:
   entropy_coeff: 0.001
   critic_coeff: 1.0
   max_grad_norm: 1.0
+  target_kl: 0.05
   reward_scale: 0.001
   value_norm: false
   collector: single
@@ -274,7 +276,7 @@ eval:
   gap_width: 0.85
   num_envs: 2
 seed: 0
-run_dir: /tmp/pytest-of-root/pytest-14/test_multirun_sweep_through_th0/${curriculum.name}/s${seed}
+run_dir: /tmp/pytest-of-root/pytest-16/test_multirun_sweep_through_th0/${curriculum.name}/s${seed}
 resume: null
 checkpoint_every: 1
 progress: false

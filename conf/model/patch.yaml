@@ -3,3 +3,4 @@ encoder: patch
 map_features: 64
 hidden: [256, 256]
 init_scale: 0.3
+tanh_loc: true           # bound the TanhNormal's pre-squash mean

@@ -128,7 +128,12 @@ def make_actor(cfg: ModelConfig, action_spec: Composite, num_robots: int) -> Pro
         out_keys=[("agents", "action")],
         spec=action_spec,
         distribution_class=TanhNormal,
-        distribution_kwargs={"low": spec.space.low[0, 0], "high": spec.space.high[0, 0]},
+        # tanh_loc bounds the pre-squash mean, so the mean cannot saturate the tanh
+        distribution_kwargs={
+            "low": spec.space.low[0, 0],
+            "high": spec.space.high[0, 0],
+            "tanh_loc": cfg.tanh_loc,
+        },
         return_log_prob=True,
         log_prob_key=("agents", "action_log_prob"),
     )

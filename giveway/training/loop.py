@@ -136,6 +136,7 @@ def _update(learner: Learner, batch: Any, cfg: TrainConfig) -> dict[str, float]:
     learner.buffer.extend(batch.reshape(-1))
     n_mb = max(1, batch.numel() // learner.buffer.batch_size)
     sums = dict.fromkeys(LOSS_KEYS, 0.0)
+    steps, kl = 0, 0.0
     for _ in range(cfg.algo.epochs):
         for _ in range(n_mb):
             out = learner.loss(learner.buffer.sample())
@@ -144,10 +145,15 @@ def _update(learner: Learner, batch: Any, cfg: TrainConfig) -> dict[str, float]:
             total.backward()
             torch.nn.utils.clip_grad_norm_(learner.loss.parameters(), cfg.algo.max_grad_norm)
             learner.optimizer.step()
+            steps += 1
             for k in LOSS_KEYS:
                 sums[k] += float(out[k].detach().mean()) if k in out.keys() else 0.0
-    steps = cfg.algo.epochs * n_mb
-    return {f"train/{k}": v / steps for k, v in sums.items()}
+            kl = float(out["kl_approx"].detach().mean())
+        if cfg.algo.target_kl is not None and kl > cfg.algo.target_kl:
+            break  # the policy moved far enough from the one that collected the batch
+    out_metrics = {f"train/{k}": v / steps for k, v in sums.items()}
+    out_metrics["train/epochs_run"] = steps / n_mb
+    return out_metrics
 
 
 def _batch_metrics(batch: Any, curriculum: Curriculum) -> dict[str, float]:
