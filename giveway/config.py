@@ -124,7 +124,7 @@ class AlgoConfig:
     entropy_coeff: float = 0.001
     critic_coeff: float = 1.0
     max_grad_norm: float = 1.0
-    target_kl: float | None = 0.05  # stop a batch's epochs once the approximate KL exceeds it
+    target_kl: float | None = 0.05  # stop a batch's update once a minibatch's KL exceeds it
     reward_scale: float = 0.001  # rewards x this for the optimiser (logs stay in SPEC units)
     value_norm: bool = False  # RunningValueNorm inside MAPPOLoss
     collector: str = "single"  # single | multi_sync (worker processes)

@@ -9,7 +9,7 @@ clip_epsilon: 0.2
 entropy_coeff: 0.001
 critic_coeff: 1.0
 max_grad_norm: 1.0
-target_kl: 0.05          # stop a batch's epochs once the approximate KL exceeds this (null: off)
+target_kl: 0.05          # stop a batch's update once a minibatch's approximate KL exceeds this (null: off)
 reward_scale: 0.001     # rewards x this for the optimiser; logged returns stay in SPEC units
 value_norm: false       # RunningValueNorm inside MAPPOLoss
 collector: single        # single | multi_sync

@@ -149,8 +149,11 @@ def _update(learner: Learner, batch: Any, cfg: TrainConfig) -> dict[str, float]:
             for k in LOSS_KEYS:
                 sums[k] += float(out[k].detach().mean()) if k in out.keys() else 0.0
             kl = float(out["kl_approx"].detach().mean())
-        if cfg.algo.target_kl is not None and kl > cfg.algo.target_kl:
-            break  # the policy moved far enough from the one that collected the batch
+            if cfg.algo.target_kl is not None and kl > cfg.algo.target_kl:
+                break  # the policy moved far enough from the one that collected the batch
+        else:
+            continue
+        break
     out_metrics = {f"train/{k}": v / steps for k, v in sums.items()}
     out_metrics["train/epochs_run"] = steps / n_mb
     return out_metrics
