@@ -31,5 +31,5 @@ hydra:
   run:
     dir: .
   sweep:
-    dir: .
+    dir: multirun        # Hydra's multirun.yaml and submitit logs; runs go to run_dir
     subdir: .
