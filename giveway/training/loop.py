@@ -20,7 +20,7 @@ from torchrl.envs import Compose, RewardScaling, RewardSum, TransformedEnv
 from torchrl.record.loggers import Logger, get_logger
 from tqdm import tqdm
 
-from giveway.config import TrainConfig, replace, structured
+from giveway.config import NoiseConfig, TrainConfig, replace, structured
 from giveway.curricula import Curriculum, Hook, Slots, make_curriculum
 from giveway.env import GiveWayEnv, make_slot_params
 from giveway.evaluation.rollouts import run_episodes
@@ -229,15 +229,18 @@ def train(config: Any, hooks: Sequence[Hook] = ()) -> Path:
             learner.actor,
             **kw,
         )
-    eval_env = GiveWayEnv(
+    eval_env = GiveWayEnv(  # the target gap and the `none` noise profile (all of it off)
         config=replace(
-            cfg.env, num_envs=cfg.eval.num_envs, gap_width=cfg.eval.gap_width, privileged_info=False
+            cfg.env,
+            num_envs=cfg.eval.num_envs,
+            gap_width=cfg.eval.gap_width,
+            privileged_info=False,
+            noise=NoiseConfig(name="none", dropout=0.0),
         ),
         reward=cfg.reward,
         seed=10_000 + cfg.seed,
         device=None,
     )
-    eval_env.set_slot_params(dropout=0.0, false_positive=0.0)  # evaluation: no noise
     logger = _make_logger(cfg, run_dir)
     (run_dir / "config.yaml").write_text(OmegaConf.to_yaml(OmegaConf.structured(cfg)))
 
