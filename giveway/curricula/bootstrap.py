@@ -32,15 +32,8 @@ class BootstrapHook:
     def active(self) -> np.ndarray:
         return self.k > 0
 
-    def _slots_of(self, unit: int) -> np.ndarray | None:
-        return None if self.units == 1 else np.array([unit])
-
     def _write(self, unit: int | None = None) -> None:
-        weight = self.k / self.cfg.k0
-        if unit is None:
-            self.slots.set("bootstrap_weight", np.repeat(weight, self.slots.size // self.units))
-        else:
-            self.slots.set("bootstrap_weight", weight[unit], self._slots_of(unit))
+        self.slots.set_per_unit("bootstrap_weight", self.k / self.cfg.k0, unit)
 
     def on_episode(self, unit: int, ep: Episode) -> None:
         if not self.active[unit]:

@@ -48,11 +48,7 @@ class GapHook:
         return self.level == len(self.schedule) - 1
 
     def _write(self, unit: int | None = None) -> None:
-        if unit is None:
-            self.slots.set("gap_width", np.repeat(self.gap, self.slots.size // self.units))
-        else:
-            slots = None if self.units == 1 else np.array([unit])
-            self.slots.set("gap_width", self.gap[unit], slots)
+        self.slots.set_per_unit("gap_width", self.gap, unit)
 
     def on_episode(self, unit: int, ep: Episode) -> None:
         if self.at_target[unit]:

@@ -30,5 +30,14 @@ class Slots:
                 local = torch.as_tensor(idx[mine] % self.per_instance)
                 td[name][local] = torch.as_tensor(vals[mine])
 
+    def set_per_unit(self, name: str, values: np.ndarray, unit: int | None = None) -> None:
+        """Write a curriculum's per-unit `values` (one per slot, or a single global one) to
+        the slots of `unit`, or of every unit when `unit` is None."""
+        values = np.asarray(values, dtype=np.float64)
+        if unit is None:
+            self.set(name, np.repeat(values, self.size // values.size))
+        else:
+            self.set(name, values[unit], None if values.size == 1 else np.array([unit]))
+
     def get(self, name: str) -> np.ndarray:
         return np.concatenate([td[name].numpy() for td in self.params])
