@@ -474,21 +474,30 @@ class GiveWayEnv(EnvBase):
         """Write per-slot parameters: ``gap_width``, ``gap_offset``, ``dropout`` and
         ``false_positive`` apply at each slot's next reset, ``bootstrap_weight`` from the next
         step."""
+        unknown = set(values) - set(self.slot_params.keys())
+        if unknown:
+            raise KeyError(
+                f"unknown slot parameter {sorted(unknown)[0]!r}; "
+                f"known: {sorted(self.slot_params.keys())}"
+            )
+        new = self.slot_params.clone()
         for name, val in values.items():
-            if name not in self.slot_params.keys():
-                raise KeyError(
-                    f"unknown slot parameter {name!r}; known: {sorted(self.slot_params.keys())}"
+            new[name][slots] = torch.as_tensor(val, dtype=torch.float64)
+        if "gap_width" in values or "gap_offset" in values:  # the Scene's own check, per slot
+            for width, offset in zip(
+                new["gap_width"].tolist(), new["gap_offset"].tolist(), strict=True
+            ):
+                Scene(
+                    self.cfg.layout,
+                    self.cfg.corridor_width,
+                    width,
+                    offset,
+                    self.cfg.wall_thickness,
+                    self.x_min,
+                    self.x_max,
                 )
-            if name == "gap_width":
-                val_t = torch.as_tensor(val, dtype=torch.float64)
-                if not torch.isfinite(val_t).all() or (val_t <= 0).any():
-                    raise ValueError(f"env.gap_width must be > 0, got {val}")
-                if (val_t >= self.cfg.corridor_width).any():
-                    raise ValueError(
-                        f"env.gap_width {val} is not narrower than the corridor "
-                        f"({self.cfg.corridor_width} m)"
-                    )
-            self.slot_params[name][slots] = torch.as_tensor(val, dtype=torch.float64)
+        for name in values:
+            self.slot_params[name].copy_(new[name])
 
     def place(self, slot: int, poses: Any, goals: Any | None = None) -> None:
         """Start slot `slot`'s episode over from given poses [R, 3] (x, y, yaw) and, optionally,
