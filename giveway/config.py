@@ -198,3 +198,35 @@ class TrainConfig:
     curriculum: CurriculumConfig = field(default_factory=CurriculumConfig)
     logger: LoggerConfig = field(default_factory=LoggerConfig)
     eval: EvalConfig = field(default_factory=EvalConfig)
+
+
+@dataclass
+class PolicyConfig:
+    """The evaluated method (`conf/policy/`): a controller name, or `mappo` + a checkpoint."""
+
+    name: str = "mappo"
+    checkpoint: str | None = "checkpoints/giveway_mappo.pt"  # for `mappo`
+    params: dict[str, Any] = field(default_factory=dict)  # a controller's keyword arguments
+
+
+@dataclass
+class EvaluationConfig:
+    """`experiments/evaluate.py`'s trials (SPEC section 8)."""
+
+    gaps: list[float] = field(default_factory=lambda: [1.5, 1.0, 0.85])
+    trials: int = 100  # per gap
+    seed: int = 0  # the env's draws: every method meets the same starts and goals
+    num_envs: int = 20  # trials run this many at a time in one batched env
+    out: str | None = None  # JSON results file
+    progress: bool = True
+    torch_threads: int = 1  # the env bounds evaluation; a second thread fights it for a core
+
+
+@dataclass
+class EvaluateConfig:
+    """Everything `experiments/evaluate.py` composes (`conf/evaluate.yaml`)."""
+
+    env: EnvConfig = field(default_factory=lambda: EnvConfig(noise=NoiseConfig("none", 0.0)))
+    reward: RewardConfig = field(default_factory=RewardConfig)
+    policy: PolicyConfig = field(default_factory=PolicyConfig)
+    eval: EvaluationConfig = field(default_factory=EvaluationConfig)

@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from giveway.policies.base import Controller, RobotView
+
 V_MAX = 0.75
 W_MAX = 0.75
 WAYPOINT_OFFSET = 1.5
@@ -20,14 +22,19 @@ SENSE_RANGE = 2.0
 REVERSE_SPEED = 0.5
 REVERSE_SECONDS = 1.5
 LOOKAHEAD = 1.2
+MIN_RADIUS = 2.0  # m, the tightest arc while x < ARC_UNTIL
+ARC_UNTIL = -3.0  # m
 GO, YIELD, WAIT = 0, 1, 2
 
 
 class PriorController:
     """Stateful waypoint follower with a random give-way rule, for `num_envs` x `num_robots`."""
 
-    def __init__(self, num_envs: int, num_robots: int, dt: float = 0.1) -> None:
+    def __init__(
+        self, num_envs: int, num_robots: int, dt: float = 0.1, give_way: bool = True
+    ) -> None:
         self.num_envs, self.num_robots, self.dt = num_envs, num_robots, dt
+        self.give_way = give_way  # False: the `gap_follow` baseline, a tracker with no rule
         self.stage = np.zeros((num_envs, num_robots), dtype=np.int64)  # 0 wp1, 1 wp2, 2 goal
         self.mode = np.zeros((num_envs, num_robots), dtype=np.int64)
         self.timer = np.zeros((num_envs, num_robots))
@@ -62,6 +69,11 @@ class PriorController:
         w = np.clip(1.5 * err, -W_MAX, W_MAX)
         v = V_MAX * np.clip(np.cos(err), 0.0, 1.0) ** 2
         v = np.where(np.abs(err) > 1.2, 0.0, v)  # turn on the spot only when far off heading
+        # leaving the start, arcs of radius >= MIN_RADIUS: a sharper turn from beside a side
+        # wall swings the tail into it, and from side by side into the other robot (limited
+        # to the first metre or so: later, it would leave the robot misaligned at the gap)
+        arc = (self.stage == 0) & (v > 0) & (x < ARC_UNTIL)
+        w = np.where(arc, np.clip(w, -v / MIN_RADIUS, v / MIN_RADIUS), w)
         near_goal = (self.stage == 2) & (np.hypot(dx, dy) < 1.0)
         near_wall = np.abs(x) < WAYPOINT_OFFSET  # slow through the gap
         v = np.where(near_goal | near_wall, np.minimum(v, 0.4), v)
@@ -76,7 +88,7 @@ class PriorController:
     def _give_way(self, x: np.ndarray, y: np.ndarray, reached: np.ndarray) -> None:
         """Update YIELD / WAIT modes from which robots are near and who has priority."""
         r = self.num_robots
-        if r < 2:
+        if r < 2 or not self.give_way:
             return
         d = np.hypot(x[:, :, None] - x[:, None, :], y[:, :, None] - y[:, None, :])
         before = (x < 0.0) & ~reached  # not yet through the gap
@@ -96,3 +108,21 @@ class PriorController:
         ahead = (self.priority[:, None, :] > self.priority[:, :, None]) & ~eye & before[:, None, :]
         clear = ~ahead.any(-1)
         self.mode[(self.mode != GO) & clear] = GO
+
+
+class Prior(Controller):
+    """The prior as an evaluated method (`policy=prior`), from the robots' privileged view."""
+
+    name = "prior"
+
+    def __init__(
+        self, num_envs: int, num_robots: int, dt: float = 0.1, give_way: bool = True
+    ) -> None:
+        super().__init__(num_envs, num_robots, dt)
+        self.inner = PriorController(num_envs, num_robots, dt, give_way=give_way)
+
+    def reset(self, env: int, rng: np.random.Generator) -> None:
+        self.inner.reset(env, rng)
+
+    def act(self, view: RobotView) -> np.ndarray:
+        return self.inner.act(view.pose, view.goal, view.gap, view.reached)

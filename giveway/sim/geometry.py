@@ -119,3 +119,18 @@ def footprint_gap(pose_a: np.ndarray, pose_b: np.ndarray) -> float:
             pa, pb = ca @ axis, cb @ axis
             best = max(best, pb.min() - pa.max(), pa.min() - pb.max())
     return float(best)
+
+
+def footprint_clearance(pose_a: np.ndarray, pose_b: np.ndarray) -> np.ndarray:
+    """`footprint_gap` over batches of poses [..., 3]: the SAT separating distance of each
+    pair (a lower bound on their Euclidean gap; <= 0 when they overlap)."""
+    ca, cb = footprint_corners(pose_a), footprint_corners(pose_b)  # [..., 4, 2]
+    best = np.full(np.broadcast_shapes(pose_a.shape[:-1], pose_b.shape[:-1]), -np.inf)
+    for yaw in (pose_a[..., 2], pose_b[..., 2]):
+        c, s = np.cos(yaw)[..., None], np.sin(yaw)[..., None]
+        for ax, ay in ((c, s), (-s, c)):
+            pa = ca[..., 0] * ax + ca[..., 1] * ay
+            pb = cb[..., 0] * ax + cb[..., 1] * ay
+            sep = np.maximum(pb.min(-1) - pa.max(-1), pa.min(-1) - pb.max(-1))
+            best = np.maximum(best, sep)
+    return best

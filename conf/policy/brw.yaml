@@ -1,0 +1,4 @@
+# policy=brw: see giveway/policies/ and README "Baselines".
+name: brw
+checkpoint: null
+params: {}

@@ -1,0 +1,4 @@
+# policy=prior: see giveway/policies/ and README "Baselines".
+name: prior
+checkpoint: null
+params: {}

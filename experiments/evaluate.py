@@ -1,0 +1,43 @@
+"""Evaluate one method over gaps: the paper's Table I (SPEC section 8) for that method.
+
+    python experiments/evaluate.py policy=brw eval.trials=100 eval.out=results/brw.json
+    python experiments/evaluate.py policy=mappo policy.checkpoint=runs/.../checkpoint.pt
+    python experiments/evaluate.py policy=rr env/noise=noisy           # Table II analogue
+    python experiments/evaluate.py policy=prior env=road env.heading_noise=0.3
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+import hydra
+from omegaconf import DictConfig, OmegaConf
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from giveway.config import EvaluateConfig, structured  # noqa: E402
+from giveway.evaluation.harness import evaluate, result_json  # noqa: E402
+from giveway.evaluation.tables import per_gap_table, table1, write_json  # noqa: E402
+from giveway.training.checkpoint import CheckpointError  # noqa: E402
+
+
+@hydra.main(version_base="1.3", config_path="../conf", config_name="evaluate")
+def main(cfg: DictConfig) -> None:
+    try:
+        c = structured(EvaluateConfig, cfg, "config")
+        result = evaluate(c.policy, c.env, c.eval, c.reward)
+    except (ValueError, KeyError, FileNotFoundError, CheckpointError) as err:
+        print(f"error: {str(err).splitlines()[0].strip(chr(34) + chr(39))}", file=sys.stderr)
+        sys.exit(2)
+    print(per_gap_table(result))
+    print()
+    print(table1([result], gaps=tuple(c.eval.gaps)))
+    print(f"\n{result['trials_per_minute']:.0f} trials/minute")
+    if c.eval.out:
+        config = OmegaConf.to_container(OmegaConf.structured(c))
+        path = write_json(c.eval.out, result_json(result, config))
+        print(f"results: {path}")
+
+
+if __name__ == "__main__":
+    main()

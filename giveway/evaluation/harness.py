@@ -1,0 +1,205 @@
+"""One evaluation for every method: trials per gap on a batched env, the same draws for all.
+
+Trial k of slot e is the k-th episode of the env's slot e, whose starts and goals come from
+the slot's own generator seeded by (`eval.seed`, e): so every method, whatever its episodes'
+lengths, meets the same start and goal draws, and the same seed gives the same table. The
+trials of a gap run `eval.num_envs` at a time in one batched `GiveWayEnv` (the policy's torch
+work uses both cores); slots that have done their share keep stepping unrecorded.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import torch
+from tensordict import TensorDictBase
+from torchrl.envs.utils import ExplorationType, set_exploration_type
+from tqdm import tqdm
+
+from giveway.config import EnvConfig, EvaluationConfig, PolicyConfig, RewardConfig, replace
+from giveway.env import GiveWayEnv
+from giveway.evaluation.metrics import Trial, summarise
+from giveway.policies.registry import make_policy
+from giveway.sim.geometry import footprint_clearance
+
+Policy = Callable[[TensorDictBase], TensorDictBase]
+
+
+def quotas(trials: int, slots: int) -> np.ndarray:
+    """Trials per slot, summing to `trials` (the first `trials % slots` slots do one more)."""
+    q = np.full(slots, trials // slots, dtype=np.int64)
+    q[: trials % slots] += 1
+    return q
+
+
+def _clearance(pose: np.ndarray) -> np.ndarray:
+    """Smallest footprint clearance between any two robots, per env [E] (inf for one)."""
+    r = pose.shape[1]
+    out = np.full(pose.shape[0], math.inf)
+    for i in range(r):
+        for j in range(i + 1, r):
+            out = np.minimum(out, footprint_clearance(pose[:, i], pose[:, j]))
+    return out
+
+
+@torch.no_grad()
+def run_trials(
+    env: GiveWayEnv,
+    policy: Policy,
+    trials: int,
+    *,
+    record: bool = False,
+    on_trial: Callable[[Trial], None] | None = None,
+) -> list[Trial]:
+    """`trials` finished episodes of `policy` on `env` (privileged info on), deterministic
+    actions. With `record`, each trial keeps its trajectory: time [T], pose [T, R, 3],
+    velocity [T, R, 2], action [T, R, 2] (what the policy asked for), reached [T, R], goal
+    [T, R, 2], contact [T, R] (touching an obstacle)."""
+    if trials < 1:
+        raise ValueError(f"trials must be >= 1, got {trials}")
+    if not env.cfg.privileged_info:
+        raise ValueError("run_trials needs an env built with privileged_info=true")
+    n = env.num_envs
+    quota, seen = quotas(trials, n), np.zeros(n, dtype=np.int64)
+    out: list[Trial] = []
+    min_sep = np.full(n, math.inf)
+    frames: list[list[dict[str, np.ndarray]]] = [[] for _ in range(n)]
+
+    def start(td: TensorDictBase, slots: np.ndarray) -> None:
+        pose = td["agents", "info", "pose"].numpy()
+        min_sep[slots] = _clearance(pose[slots])
+        for e in slots:
+            frames[e] = []
+
+    with set_exploration_type(ExplorationType.DETERMINISTIC):
+        td = env.reset()
+        start(td, np.arange(n))
+        while bool((seen < quota).any()):
+            td = policy(td)
+            td, nxt = env.step_and_maybe_reset(td)
+            step = td["next"]
+            info = step["agents", "info"]
+            pose = info["pose"].numpy()
+            min_sep[:] = np.minimum(min_sep, _clearance(pose))
+            if record:
+                prev = td["agents", "info"]
+                for e in np.flatnonzero(seen < quota):
+                    if not frames[e]:  # the episode's first frame
+                        frames[e].append(_frame(td["info", "time"], prev, None, e))
+                    frames[e].append(_frame(step["info", "time"], info, td["agents", "action"], e))
+            done = step["done"].numpy()[:, 0]
+            for e in np.flatnonzero(done & (seen < quota)):
+                trial = Trial(
+                    slot=int(e),
+                    index=int(seen[e]),
+                    success=bool(step["info", "success"][e]),
+                    robot_collision=bool(step["info", "robot_collision"][e]),
+                    obstacle_contact=bool(step["info", "obstacle_contact"][e]),
+                    timeout=bool(step["truncated"][e]),
+                    ttg=[float(t) for t in info["time_to_goal"][e, :, 0]],
+                    min_separation=float(min_sep[e]),
+                    trajectory=_stack(frames[e]) if record else None,
+                )
+                seen[e] += 1
+                out.append(trial)
+                if on_trial is not None:
+                    on_trial(trial)
+            if done.any():
+                start(nxt, np.flatnonzero(done))
+            td = nxt
+    return sorted(out, key=lambda t: (t.slot, t.index))
+
+
+def _frame(
+    t: torch.Tensor, info: TensorDictBase, action: torch.Tensor | None, e: int
+) -> dict[str, np.ndarray]:
+    pose = info["pose"][e].numpy().copy()
+    return {
+        "time": np.float64(t[e, 0]),
+        "pose": pose,
+        "velocity": info["velocity"][e].numpy().copy(),
+        "action": np.zeros((pose.shape[0], 2)) if action is None else action[e].numpy().copy(),
+        "reached": info["reached_goal"][e, :, 0].numpy().copy(),
+        "goal": info["goal"][e].numpy().copy(),
+        "contact": info["obstacle_contact"][e, :, 0].numpy().copy(),
+    }
+
+
+def _stack(frames: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
+    traj = {k: np.stack([f[k] for f in frames]) for k in frames[0]}
+    traj["action"][:-1] = traj["action"][1:].copy()  # action[t] was taken at frame t
+    traj["action"][-1] = 0.0
+    return traj
+
+
+def evaluate(
+    policy: PolicyConfig,
+    env: EnvConfig,
+    cfg: EvaluationConfig,
+    reward: RewardConfig | None = None,
+    *,
+    record: bool = False,
+) -> dict[str, Any]:
+    """Every gap of `cfg.gaps`: {"method", "config", "rows", "trials_per_minute",
+    "trials" (per gap, the Trial objects)}."""
+    if not cfg.gaps:
+        raise ValueError("eval.gaps is empty: give at least one gap width")
+    if cfg.trials < 1:
+        raise ValueError(f"eval.trials must be >= 1, got {cfg.trials}")
+    if cfg.num_envs < 1:
+        raise ValueError(f"eval.num_envs must be >= 1, got {cfg.num_envs}")
+    torch.set_num_threads(cfg.torch_threads)
+    rows, per_gap, seconds = [], {}, 0.0
+    bar = tqdm(
+        total=cfg.trials * len(cfg.gaps), unit="trial", disable=not cfg.progress, desc=policy.name
+    )
+    try:
+        for gap in cfg.gaps:
+            e_cfg = replace(
+                env,
+                gap_width=float(gap),
+                num_envs=min(cfg.num_envs, cfg.trials),
+                privileged_info=True,
+            )
+            world = GiveWayEnv(config=e_cfg, reward=reward, seed=cfg.seed)
+            try:
+                pol = make_policy(policy, world, seed=cfg.seed)
+                bar.set_postfix(gap=gap)
+                t0 = time.perf_counter()
+                trials = run_trials(
+                    world, pol, cfg.trials, record=record, on_trial=lambda _: bar.update(1)
+                )
+                seconds += time.perf_counter() - t0
+            finally:
+                world.close()
+            rows.append(summarise(gap, trials))
+            per_gap[float(gap)] = trials
+    finally:
+        bar.close()
+    return {
+        "method": policy.name,
+        "rows": rows,
+        "trials_per_minute": 60.0 * cfg.trials * len(cfg.gaps) / max(seconds, 1e-9),
+        "trials": per_gap,
+    }
+
+
+def result_json(result: dict[str, Any], config: dict[str, Any]) -> dict[str, Any]:
+    """The JSON results object (README schema): method, config, rows; then the throughput,
+    the machine, and every trial (slot, index, outcome, times to goal)."""
+    from giveway.evaluation.tables import machine
+
+    return {
+        "method": result["method"],
+        "config": config,
+        "rows": result["rows"],
+        "trials_per_minute": result["trials_per_minute"],
+        "machine": machine(),
+        "per_trial": {
+            f"{gap:g}": [t.as_dict() for t in trials] for gap, trials in result["trials"].items()
+        },
+    }

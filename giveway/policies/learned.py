@@ -1,0 +1,86 @@
+"""A trained actor as an evaluated method (`policy=mappo policy.checkpoint=PATH`).
+
+Reads either a training checkpoint (`runs/.../checkpoint.pt`, everything needed to resume)
+or a shipped policy file (`export_policy`: the actor's weights, its model config and the
+observation shapes it was trained on; a few hundred kB). The actor is decentralised and its
+parameters are shared across robots, so it runs for any number of robots.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import torch
+from torchrl.modules import ProbabilisticActor
+
+from giveway.config import ModelConfig, structured
+from giveway.env import MAP_SIZE, STATE_DIM, GiveWayEnv
+from giveway.policies.models import make_actor
+from giveway.training.checkpoint import FORMAT as TRAIN_FORMAT
+from giveway.training.checkpoint import CheckpointError
+
+POLICY_FORMAT = "giveway-policy-1"
+OBSERVATION = {"state": [STATE_DIM], "occupancy": [MAP_SIZE, MAP_SIZE]}
+
+
+def _read(path: str | Path) -> dict[str, Any]:
+    path = Path(path)
+    if not path.is_file():
+        raise CheckpointError(f"policy checkpoint {path} not found")
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=False)
+    except Exception as err:  # noqa: BLE001 - any unreadable file gets the same one line
+        raise CheckpointError(f"policy checkpoint {path} is unreadable: {err}") from None
+    if not isinstance(state, dict) or state.get("format") not in (POLICY_FORMAT, TRAIN_FORMAT):
+        raise CheckpointError(f"{path} is neither a giveway policy nor a training checkpoint")
+    return state
+
+
+def export_policy(checkpoint: str | Path, out: str | Path, **meta: Any) -> Path:
+    """Write the actor of a training checkpoint as a small policy file, with `meta`
+    (command, commit, frames, minutes...) kept beside the weights."""
+    state = _read(checkpoint)
+    model = state["model"] if state["format"] == POLICY_FORMAT else state["config"]["model"]
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    policy = {
+        "format": POLICY_FORMAT,
+        "actor": state["actor"],
+        "model": model,
+        "observation": state.get("observation", OBSERVATION),
+        "meta": {**state.get("meta", {}), **meta},
+    }
+    tmp = out.with_name(out.name + ".tmp")
+    torch.save(policy, tmp)
+    tmp.replace(out)
+    return out
+
+
+def load_policy(path: str | Path, env: GiveWayEnv) -> ProbabilisticActor:
+    """The actor of `path`, built for `env`'s robots; refuses a policy trained on other
+    observation shapes, naming both."""
+    state = _read(path)
+    model = state["model"] if state["format"] == POLICY_FORMAT else state["config"]["model"]
+    obs = state.get("observation", OBSERVATION)
+    spec = env.observation_spec["agents", "observation"]
+    here = {
+        "state": list(spec["state"].shape[-1:]),
+        "occupancy": list(spec["occupancy"].shape[-2:]),
+    }
+    if {k: list(v) for k, v in obs.items()} != here:
+        raise CheckpointError(
+            f"policy checkpoint {path} was trained on observations {obs}, this env gives {here}"
+        )
+    actor = make_actor(
+        structured(ModelConfig, model, "model"), env.full_action_spec, env.num_robots
+    )
+    with torch.no_grad():  # materialise lazy shapes before loading
+        actor(env.fake_tensordict()[..., 0].clone() if env.batch_size else env.fake_tensordict())
+    try:
+        actor.load_state_dict(state["actor"])
+    except RuntimeError as err:
+        raise CheckpointError(
+            f"policy checkpoint {path} does not fit its model config: {str(err).splitlines()[0]}"
+        ) from None
+    return actor.eval()

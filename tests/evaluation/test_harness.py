@@ -1,0 +1,160 @@
+"""The one evaluation: same seed same table, the same draws for every method, trial counts,
+learned checkpoints, bad input."""
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from giveway.config import EnvConfig, EvaluationConfig, NoiseConfig, PolicyConfig
+from giveway.evaluation.harness import evaluate, quotas, run_trials
+from giveway.policies.base import ControllerPolicy
+from giveway.policies.rules import RR
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+QUIET = EnvConfig(noise=NoiseConfig(name="none", dropout=0.0), episode_seconds=20.0)
+
+
+def small(**kw):
+    kw.setdefault("trials", 6)
+    kw.setdefault("num_envs", 3)
+    kw.setdefault("progress", False)
+    kw.setdefault("gaps", [1.5, 0.85])
+    return EvaluationConfig(**kw)
+
+
+def test_quotas_sum_to_the_trials():
+    assert quotas(10, 4).tolist() == [3, 3, 2, 2]
+    assert quotas(2, 4).tolist() == [1, 1, 0, 0]
+
+
+def test_same_seed_same_table_other_seed_other_draws():
+    a = evaluate(PolicyConfig(name="rr"), QUIET, small())
+    b = evaluate(PolicyConfig(name="rr"), QUIET, small())
+    c = evaluate(PolicyConfig(name="rr"), QUIET, small(seed=1))
+    assert a["rows"] == b["rows"]
+    assert [r["trials"] for r in a["rows"]] == [6, 6]
+    ttg = lambda r: [t.ttg for t in r["trials"][1.5]]  # noqa: E731
+    assert ttg(a) != ttg(c)
+
+
+def test_every_method_meets_the_same_starts(quiet_env):
+    starts = {}
+    for name in ("rr", "gap_follow"):
+        env = quiet_env(num_envs=2, num_robots=2, gap_width=1.5, seed=3)
+        from giveway.policies.registry import make_policy
+
+        trials = run_trials(env, make_policy(PolicyConfig(name=name), env), 4, record=True)
+        starts[name] = [t.trajectory["pose"][0] for t in trials]
+    for a, b in zip(starts["rr"], starts["gap_follow"], strict=True):
+        np.testing.assert_allclose(a, b)
+
+
+def test_recorded_trajectory_is_consistent(quiet_env):
+    env = quiet_env(num_envs=1, num_robots=2, gap_width=1.5, seed=0)
+    (t,) = run_trials(env, ControllerPolicy(RR(1, 2)), 1, record=True)
+    traj = t.trajectory
+    n = len(traj["time"])
+    assert traj["pose"].shape == (n, 2, 3) and traj["action"].shape == (n, 2, 2)
+    assert traj["time"][0] == 0.0 and np.allclose(np.diff(traj["time"]), 0.1, atol=1e-5)
+    if t.success:
+        assert traj["reached"][-1].all()
+
+
+def test_bad_inputs_are_refused():
+    with pytest.raises(ValueError, match="eval.gaps"):
+        evaluate(PolicyConfig(name="rr"), QUIET, small(gaps=[]))
+    with pytest.raises(ValueError, match="eval.trials"):
+        evaluate(PolicyConfig(name="rr"), QUIET, small(trials=0))
+    with pytest.raises(ValueError, match="known"):
+        evaluate(PolicyConfig(name="nope"), QUIET, small())
+
+
+def test_learned_policy_from_a_checkpoint_and_a_wrong_shape(tmp_path, quiet_env):
+    import torch
+
+    from giveway.config import ModelConfig
+    from giveway.policies.learned import export_policy, load_policy
+    from giveway.policies.models import make_actor
+    from giveway.training.checkpoint import CheckpointError
+
+    env = quiet_env(num_envs=2, num_robots=2, gap_width=1.5)
+    actor = make_actor(ModelConfig(), env.full_action_spec, 2)
+    with torch.no_grad():
+        actor(env.fake_tensordict()[..., 0].clone())
+    ckpt = tmp_path / "policy.pt"
+    torch.save(
+        {
+            "format": "giveway-policy-1",
+            "actor": actor.state_dict(),
+            "model": {"encoder": "patch"},
+            "observation": {"state": [6], "occupancy": [80, 80]},
+        },
+        ckpt,
+    )
+    shipped = export_policy(ckpt, tmp_path / "again.pt", command="test")
+    assert torch.load(shipped, weights_only=False)["meta"] == {"command": "test"}
+    policy = load_policy(shipped, env)
+    trials = run_trials(env, policy, 2)  # runs deterministic, whatever it does
+    assert len(trials) == 2
+    three = quiet_env(num_envs=1, num_robots=3, gap_width=1.5)  # shared params: any count
+    assert load_policy(shipped, three)(three.reset())["agents", "action"].shape == (1, 3, 2)
+    bad = torch.load(ckpt, weights_only=False)
+    bad["observation"] = {"state": [6], "occupancy": [64, 64]}
+    torch.save(bad, tmp_path / "bad.pt")
+    with pytest.raises(CheckpointError, match="64, 64"):
+        load_policy(tmp_path / "bad.pt", env)
+    with pytest.raises(CheckpointError, match="not found"):
+        load_policy(tmp_path / "missing.pt", env)
+
+
+def _cli(*args):
+    return subprocess.run(
+        [sys.executable, "experiments/evaluate.py", *args],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+
+
+def test_cli_writes_the_json_schema_and_prints_table1(tmp_path):
+    out = tmp_path / "rr.json"
+    p = _cli(
+        "policy=rr",
+        "eval.gaps=[1.5]",
+        "eval.trials=2",
+        "eval.num_envs=2",
+        "eval.progress=false",
+        "env.episode_seconds=15",
+        f"eval.out={out}",
+    )
+    assert p.returncode == 0, p.stderr
+    assert "| rr |" in p.stdout and "*paper: rr*" in p.stdout
+    res = json.loads(out.read_text())
+    assert res["method"] == "rr" and res["config"]["env"]["episode_seconds"] == 15
+    assert set(res["rows"][0]) >= {
+        "gap",
+        "trials",
+        "success",
+        "robot_collisions",
+        "obstacle_collisions",
+        "timeouts",
+        "ttg_leader_mean",
+        "ttg_leader_std",
+        "ttg_follower_mean",
+        "ttg_follower_std",
+        "follower_delay_mean",
+        "min_separation_mean",
+    }
+    assert res["config"]["env"]["noise"]["name"] == "none"
+
+
+def test_cli_errors_are_one_line():
+    p = _cli("policy=mappo", "policy.checkpoint=/nonexistent.pt", "eval.trials=1")
+    assert p.returncode == 2 and p.stderr.strip().splitlines()[-1].startswith("error: ")
+    p = _cli("policy=nope")
+    assert p.returncode != 0 and "brw" in p.stderr  # Hydra lists the known policies
