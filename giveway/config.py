@@ -52,6 +52,7 @@ class EnvConfig:
     physics_substeps: int = 2
     friction: float = 0.1
     privileged_info: bool = True  # per-robot ground truth under ("agents", "info")
+    prior_priority: str = "random"  # the bootstrap prior's give-way rule: random | right_first
     noise: NoiseConfig = field(default_factory=NoiseConfig)
 
     @property

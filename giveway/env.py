@@ -27,7 +27,7 @@ from torchrl.data import Bounded, Composite, Unbounded
 from torchrl.envs import EnvBase
 
 from giveway.config import EnvConfig, RewardConfig, replace, structured
-from giveway.policies.prior import PriorController
+from giveway.policies.prior import PRIORITIES, PriorController
 from giveway.sim.episode import sample_episode as draw_episode
 from giveway.sim.episode import separation_bounds
 from giveway.sim.geometry import LAYOUTS, Scene
@@ -123,7 +123,7 @@ class GiveWayEnv(EnvBase):
             n, (self.x_min - 0.3, self.x_max + 0.3, -half, half), MAP_SIZE, MAP_RESOLUTION
         )
         self.scenes: list[Scene | None] = [None] * n
-        self.prior = PriorController(n, r, self.dt)
+        self.prior = PriorController(n, r, self.dt, priority=cfg.prior_priority)
         self._alloc_state()
         self._make_specs()
         self.set_seed(seed)
@@ -138,6 +138,10 @@ class GiveWayEnv(EnvBase):
     def _validate(cfg: EnvConfig) -> None:
         if cfg.layout not in LAYOUTS:
             raise ValueError(f"env.layout: unknown layout {cfg.layout!r}; known: {list(LAYOUTS)}")
+        if cfg.prior_priority not in PRIORITIES:
+            raise ValueError(
+                f"env.prior_priority: unknown rule {cfg.prior_priority!r}; known: {PRIORITIES}"
+            )
         if cfg.num_envs < 1:
             raise ValueError(f"env.num_envs must be >= 1, got {cfg.num_envs}")
         if cfg.num_robots < 1:
@@ -290,7 +294,7 @@ class GiveWayEnv(EnvBase):
             goal_distance=cfg.goal_distance,
             goal_min_separation=cfg.goal_min_separation,
         )
-        self.prior.reset(e, rng)
+        self.prior.reset(e, rng, poses[:, 1])
         self.world.place_robots(e, poses)
         self.goal[e] = goals
         self.prev_pose[e] = poses

@@ -24,3 +24,4 @@ control_hz: 10.0
 physics_substeps: 2
 friction: 0.1
 privileged_info: true
+prior_priority: random     # the bootstrap prior's give-way rule: random (SPEC) | right_first

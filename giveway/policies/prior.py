@@ -21,8 +21,12 @@ WAYPOINT_OFFSET = 1.5
 SENSE_RANGE = 2.0
 REVERSE_SPEED = 0.5
 REVERSE_SECONDS = 1.5
-LOOKAHEAD = 1.2
-MIN_RADIUS = 2.0  # m, the tightest arc while x < ARC_UNTIL
+LOOKAHEAD = 1.0  # m; 1.2 left a robot 5-15 cm off the line at the wall: 70 % through 0.85 m
+# Who gives way: `random` (SPEC section 5: one robot chosen at random each episode), or
+# `right_first` (the robot further right goes first, the others yield in order): a rule a
+# robot can see from its own map and goal, where the random choice is invisible to it.
+PRIORITIES = ("random", "right_first")
+MIN_RADIUS = 1.5  # m, the tightest arc while x < ARC_UNTIL
 ARC_UNTIL = -3.0  # m
 GO, YIELD, WAIT = 0, 1, 2
 
@@ -31,21 +35,34 @@ class PriorController:
     """Stateful waypoint follower with a random give-way rule, for `num_envs` x `num_robots`."""
 
     def __init__(
-        self, num_envs: int, num_robots: int, dt: float = 0.1, give_way: bool = True
+        self,
+        num_envs: int,
+        num_robots: int,
+        dt: float = 0.1,
+        give_way: bool = True,
+        priority: str = "random",
     ) -> None:
+        if priority not in PRIORITIES:
+            raise ValueError(f"prior priority: unknown rule {priority!r}; known: {PRIORITIES}")
         self.num_envs, self.num_robots, self.dt = num_envs, num_robots, dt
         self.give_way = give_way  # False: the `gap_follow` baseline, a tracker with no rule
+        self.priority_rule = priority
         self.stage = np.zeros((num_envs, num_robots), dtype=np.int64)  # 0 wp1, 1 wp2, 2 goal
         self.mode = np.zeros((num_envs, num_robots), dtype=np.int64)
         self.timer = np.zeros((num_envs, num_robots))
         self.priority = np.zeros((num_envs, num_robots))
 
-    def reset(self, env: int, rng: np.random.Generator) -> None:
-        """Start env `env`'s episode: fresh stages and a random give-way priority."""
+    def reset(self, env: int, rng: np.random.Generator, start_y: np.ndarray | None = None) -> None:
+        """Start env `env`'s episode: fresh stages and a give-way priority, random or (rule
+        `right_first`) from the robots' lateral starts `start_y` [R]."""
         self.stage[env] = 0
         self.mode[env] = GO
         self.timer[env] = 0.0
-        self.priority[env] = rng.permutation(self.num_robots)
+        self.priority[env] = rng.permutation(self.num_robots)  # drawn either way: same draws
+        if self.priority_rule == "right_first":
+            if start_y is None:
+                raise ValueError("the right_first priority needs the robots' start positions")
+            self.priority[env] = np.argsort(np.argsort(-np.asarray(start_y)))
 
     def act(
         self, pose: np.ndarray, goal: np.ndarray, gap: np.ndarray, reached: np.ndarray
@@ -56,7 +73,7 @@ class PriorController:
         off = gap[:, 1:2]
         self.stage[(self.stage == 0) & (x > -WAYPOINT_OFFSET - 0.3)] = 1
         self.stage[(self.stage == 1) & (x > WAYPOINT_OFFSET - 0.3)] = 2
-        # stages 0-1: pure pursuit (1.2 m lookahead) of the gap's centre line through waypoints
+        # stages 0-1: pure pursuit (1.0 m lookahead) of the gap's centre line through waypoints
         # 1 and 2, joining it well before waypoint 1 so the robot is aligned at the wall;
         # stage 2: the goal
         ahead = np.maximum(LOOKAHEAD, 1.3 * np.abs(y - off))  # gentle turns far off the line
@@ -116,13 +133,22 @@ class Prior(Controller):
     name = "prior"
 
     def __init__(
-        self, num_envs: int, num_robots: int, dt: float = 0.1, give_way: bool = True
+        self,
+        num_envs: int,
+        num_robots: int,
+        dt: float = 0.1,
+        give_way: bool = True,
+        priority: str = "random",
     ) -> None:
         super().__init__(num_envs, num_robots, dt)
-        self.inner = PriorController(num_envs, num_robots, dt, give_way=give_way)
+        self.inner = PriorController(num_envs, num_robots, dt, give_way, priority)
+        self._starting: dict[int, np.random.Generator] = {}
 
     def reset(self, env: int, rng: np.random.Generator) -> None:
-        self.inner.reset(env, rng)
+        self._starting[env] = rng  # finished in `act`, which sees the starts
 
     def act(self, view: RobotView) -> np.ndarray:
+        for e, rng in self._starting.items():
+            self.inner.reset(e, rng, view.pose[e, :, 1])
+        self._starting.clear()
         return self.inner.act(view.pose, view.goal, view.gap, view.reached)

@@ -8,18 +8,21 @@
 
 Regions, in the robot's frame (x forward, y left, origin at its centre): front = x in
 [0.7, 2.7], |y| <= 1.0; side = x in [-0.7, 0.7], 0.39 < |y| <= 2.0; right = y < 0. A robot
-is seen in a region when its position (the centre of its labelled cells: the rules know which
-occupied cells are robots, as in the paper) lies in it. Testing every footprint cell instead
-makes two robots side by side, turning towards the gap, see each other "in front" and both
-back off in step until they hit the end wall.
+is seen in a region when any of its labelled cells (its footprint, sampled on a 5 x 5 grid:
+the rules know which occupied cells are robots, as in the paper) lies in it. Testing only its
+centre leaves a blind spot ahead and aside (x > 0.7, |y| > 1) through which two robots
+converging on the gap collide. The front region starts 5 cm past 0.7 m: the front edge of a
+robot level with this one lies exactly at x = 0.7, and counting it made two robots side by
+side both see each other "in front" and back off in step until they hit the end wall.
 
 Two readings the SPEC leaves open, chosen so the rules do what their names say:
 - The rules act only until the robot's centre has passed the gap wall (x > 0): after it,
   the bottleneck is behind and `gap_follow` drives to the goal. Without this, a robot past
   the gap that sees the parked leader ahead of it backs off forever.
-- BRW reacts only to robots that move (|v| or |w| > 0.05, as tracking the labelled cells
-  shows): a waiting robot is not a conflict. Without this, two robots side by side never
-  escape: the side region spans 1.4 m of the other's length, more than a robot drives
+- BRW's side region reacts only to robots that move (|v| or |w| > 0.05, as tracking the
+  labelled cells shows): a robot waiting beside is not a conflict (one in front still is).
+  Without this, two robots side by side never escape: the side region spans 1.4 m of the
+  other robot's length, more than a robot drives
   between two 0.5 s checks, so whoever resumes first is sent back at once.
 """
 
@@ -27,17 +30,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from giveway.policies.base import Controller, RobotView
+from giveway.policies.base import Controller, RobotView, footprint_points
 from giveway.policies.gap_follow import GapFollow
 
 CHECK_SECONDS = 0.5  # BRW looks every 0.5 s
 REVERSE_SECONDS = 0.5
-REVERSE_SPEED = 0.5  # m/s, straight back
+REVERSE_SPEED = 0.5  # m/s
 MAX_WAIT_SECONDS = 6.0
 FOLLOW, REVERSE, WAIT = 0, 1, 2
 
 
 MOVING = 0.05  # m/s or rad/s: a robot slower than this in both is standing still
+EDGE = 0.05  # m, see the module docstring
 
 
 def seen_regions(
@@ -51,14 +55,15 @@ def seen_regions(
     rel = np.stack(
         [c * dx + s * dy, -s * dx + c * dy, yaw[:, None, :] - yaw[:, :, None]], axis=-1
     )  # robot j in robot i's frame, [E, R, R, 3]
-    px, py = rel[..., 0], rel[..., 1]
-    other = ~np.eye(view.num_robots, dtype=bool)[None]
-    if moving_only:
-        moves = (np.abs(view.velocity) > MOVING).any(-1)  # [E, R]
-        other = other & moves[:, None, :]
-    front = (px >= 0.7) & (px <= 2.7) & (np.abs(py) <= 1.0) & other
-    side = (np.abs(px) <= 0.7) & (np.abs(py) > 0.39) & (np.abs(py) <= 2.0) & other
-    return front.any(-1), (side & (py > 0)).any(-1), (side & (py < 0)).any(-1)
+    pts = footprint_points(rel)  # [E, R, R, P, 2]: robot j's labelled cells, i's frame
+    px, py = pts[..., 0], pts[..., 1]
+    other = ~np.eye(view.num_robots, dtype=bool)[None, :, :, None]
+    beside = other
+    if moving_only:  # a robot standing beside is no conflict; one standing in front is
+        beside = other & (np.abs(view.velocity) > MOVING).any(-1)[:, None, :, None]
+    front = (px > 0.7 + EDGE) & (px <= 2.7) & (np.abs(py) <= 1.0) & other
+    side = (np.abs(px) <= 0.7) & (np.abs(py) > 0.39) & (np.abs(py) <= 2.0) & beside
+    return front.any((-1, -2)), (side & (py > 0)).any((-1, -2)), (side & (py < 0)).any((-1, -2))
 
 
 class _Rule(Controller):
@@ -94,7 +99,9 @@ class _Rule(Controller):
         before_gap = view.pose[..., 0] < 0.0
         start = (self.mode == FOLLOW) & self.triggered(view) & ~view.reached & before_gap
         self.mode[start], self.timer[start] = REVERSE, 0.0
-        action[self.mode == REVERSE] = (-REVERSE_SPEED, 0.0)
+        back = self.mode == REVERSE  # straight back, turning towards +x as the prior does:
+        action[back, 0] = -REVERSE_SPEED  # reversing while turned drifts into a side wall
+        action[back, 1] = np.clip(-1.5 * view.pose[..., 2], -0.75, 0.75)[back]
         action[self.mode == WAIT] = 0.0
         action[view.reached] = 0.0
         return action
