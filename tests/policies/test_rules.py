@@ -36,7 +36,7 @@ def run(ctrl, poses, steps, velocity=None):
 
 def test_regions_follow_the_spec():
     # robot 1 beside robot 0, on its right; robot 2 ahead of robot 0
-    front, left, right = seen_regions(view([[-3, 0, 0], [-3, -1.0, 0], [-1.5, 0.2, 0]]))
+    front, left, right = seen_regions(view([[-3, 0, 0], [-3, -1.0, 0], [-1.5, 0.6, 0]]))
     assert front[0, 0] and right[0, 0] and not left[0, 0]
     assert left[0, 1] and not right[0, 1] and not front[0, 1]
     assert not (front[0, 2] or left[0, 2] or right[0, 2])  # robots 0, 1 are behind it
