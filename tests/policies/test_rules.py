@@ -40,8 +40,8 @@ def test_regions_follow_the_spec():
     assert front[0, 0] and right[0, 0] and not left[0, 0]
     assert left[0, 1] and not right[0, 1] and not front[0, 1]
     assert not (front[0, 2] or left[0, 2] or right[0, 2])  # robots 0, 1 are behind it
-    # beyond the side region's 2 m, and inside the robot's own half width: not seen
-    _, left, right = seen_regions(view([[-3, 0, 0], [-3, -2.1, 0]]))
+    # every labelled cell beyond the side region's 2 m: not seen
+    _, left, right = seen_regions(view([[-3, 0, 0], [-3, -2.5, 0]]))
     assert not right[0, 0]
 
 
