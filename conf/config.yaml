@@ -23,6 +23,7 @@ reward:
   delay: 1.0            # per second while a robot is still driving
   collision_scale: 0.3  # extra delay fraction on each step touching an obstacle
   goal: 1000.0          # once, on arrival
+  progress: 0.0         # optional shaping (an ablation, not the SPEC's main result): per metre of path progress
 
 hydra:
   output_subdir: null   # no .hydra folders; the run writes its own config.yaml

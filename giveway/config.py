@@ -67,6 +67,9 @@ class RewardConfig:
     delay: float = 1.0  # per second while driving
     collision_scale: float = 0.3  # extra delay fraction per step touching an obstacle
     goal: float = 1000.0  # once, on arrival
+    # optional shaping, off in the main result (SPEC section 4): this much per metre of
+    # progress along the path to the goal via the gap's centre
+    progress: float = 0.0
 
 
 def structured(schema: type[T], node: Any, where: str) -> T:

@@ -333,6 +333,8 @@ class GiveWayEnv(EnvBase):
         driving = ~self.reached
         v[~driving] = 0.0
         w[~driving] = 0.0
+        shaping = self.reward_cfg.progress
+        before = self._path_length(self.world.pose) if shaping else None
         rr, touching = self.world.step(v, w)
         pose = self.world.pose
         self._measure_velocity(pose)
@@ -345,6 +347,8 @@ class GiveWayEnv(EnvBase):
         step_delay = rc.delay * self.dt
         reward = -step_delay * driving - rc.collision_scale * step_delay * (touching & driving)
         reward = reward + rc.goal * arrived
+        if shaping:  # optional, an ablation of its own (SPEC section 4): path progress
+            reward = reward + shaping * (before - self._path_length(pose)) * driving
         self.time_to_goal[arrived] = np.broadcast_to(time[:, None], arrived.shape)[arrived]
         self.reached |= arrived
         self.touching = touching
@@ -358,6 +362,15 @@ class GiveWayEnv(EnvBase):
         truncated = (self.steps >= self.max_steps) & ~terminated
         self._observe(np.arange(self.num_envs), reset=False)
         return self._output(terminated, truncated, rewards=reward)
+
+    def _path_length(self, pose: np.ndarray) -> np.ndarray:
+        """Length [E, R] of the path to the goal via the gap's centre while before the wall:
+        the potential of `reward.progress`, whose per-step differences telescope to the
+        progress an episode made (so ending an episode early earns nothing extra)."""
+        xy = pose[..., :2]
+        gap = np.stack([np.zeros(self.num_envs), self.gap[:, 1]], -1)[:, None, :]
+        via = np.linalg.norm(xy - gap, axis=-1) + np.linalg.norm(self.goal - gap, axis=-1)
+        return np.where(xy[..., 0] < 0.0, via, np.linalg.norm(self.goal - xy, axis=-1))
 
     def _measure_velocity(self, pose: np.ndarray) -> None:
         d = pose - self.prev_pose
