@@ -322,3 +322,23 @@ def _rss_mb() -> float:
     with open(f"/proc/{os.getpid()}/status") as f:
         line = next(line for line in f if line.startswith("VmRSS"))
     return int(line.split()[1]) / 1024
+
+
+def test_progress_shaping_telescopes_to_the_progress_made(quiet_env):
+    """reward.progress adds shaping * (path before - path after) each step: over an episode it
+    sums to the path progress, so ending early earns nothing extra."""
+    import torch
+
+    plain = quiet_env(num_envs=1, num_robots=1, gap_width=2.0, seed=0)
+    shaped = quiet_env(num_envs=1, num_robots=1, gap_width=2.0, seed=0, reward={"progress": 10.0})
+    tds = [plain.reset(), shaped.reset()]
+    start = shaped._path_length(shaped.world.pose).copy()
+    total = [0.0, 0.0]
+    for _ in range(30):
+        for i, env in enumerate((plain, shaped)):
+            tds[i]["agents", "action"] = torch.tensor([[[0.75, 0.2]]])
+            out = env.step(tds[i])
+            total[i] += float(out["next", "agents", "reward"].sum())
+            tds[i] = out["next"]
+    end = shaped._path_length(shaped.world.pose)
+    assert total[1] - total[0] == pytest.approx(10.0 * float(start[0, 0] - end[0, 0]), rel=1e-4)

@@ -158,3 +158,36 @@ def test_cli_errors_are_one_line():
     assert p.returncode == 2 and p.stderr.strip().splitlines()[-1].startswith("error: ")
     p = _cli("policy=nope")
     assert p.returncode != 0 and "brw" in p.stderr  # Hydra lists the known policies
+
+
+def test_benchmark_writes_both_tables_and_the_summary(tmp_path):
+    p = subprocess.run(
+        [
+            sys.executable,
+            "experiments/benchmark.py",
+            "methods=[rr,gap_follow,mappo]",
+            "trials=2",
+            "num_envs=2",
+            "gaps=[1.5]",
+            "env.episode_seconds=15",
+            "progress=false",
+            f"checkpoint={tmp_path}/none.pt",
+            f"out_dir={tmp_path}",
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert p.returncode == 0, p.stderr
+    assert "skipping mappo" in p.stderr
+    for name in ("table1", "table2"):
+        res = json.loads((tmp_path / f"{name}.json").read_text())
+        assert [r["method"] for r in res] == ["rr", "gap_follow"]
+        assert res[0]["rows"][0]["trials"] == 2 and res[0]["trials_per_minute"] > 0
+    assert (
+        json.loads((tmp_path / "table2.json").read_text())[0]["config"]["env"]["noise"]["name"]
+        == "noisy"
+    )
+    md = (tmp_path / "tables.md").read_text()
+    assert "Table I" in md and "Table II" in md and "*paper: rr*" in md
