@@ -234,3 +234,53 @@ class EvaluateConfig:
     reward: RewardConfig = field(default_factory=RewardConfig)
     policy: PolicyConfig = field(default_factory=PolicyConfig)
     eval: EvaluationConfig = field(default_factory=EvaluationConfig)
+
+
+@dataclass
+class ScriptConfig:
+    """One scripted window of a scenario: `robot` (an index, or `leader` / `follower`: the
+    robot nearer / farther from the gap when the window opens) does `action` (reverse, stop,
+    straight) at `speed` from `start` to `end` seconds; the policy drives it otherwise."""
+
+    robot: str = "leader"
+    start: float = 0.0
+    end: float = 0.0
+    action: str = "stop"
+    speed: float = 0.5
+
+
+@dataclass
+class ScenarioConfig:
+    """A behaviour scenario of SPEC section 9 (`conf/scenario/`)."""
+
+    name: str = "A"
+    description: str = ""
+    separation: float | None = None  # fixed start: side by side, this far apart (centres)
+    poses: list[list[float]] | None = None  # or explicit starts [[x, y, yaw], ...]
+    goals: list[list[float]] | None = None  # default with a fixed start: crossing, +-1.2 m
+    script: list[ScriptConfig] = field(default_factory=list)
+    expect: list[str] = field(default_factory=list)  # what the paper saw here
+
+
+@dataclass
+class StatsConfig:
+    """Behaviour frequencies over evaluation trials and the scenarios."""
+
+    enabled: bool = False
+    policies: list[str] = field(default_factory=lambda: ["mappo", "brw", "rr"])
+    trials: int = 100
+    gap: float = 0.85
+
+
+@dataclass
+class BehavioursConfig:
+    """Everything `experiments/behaviours.py` composes (`conf/behaviours.yaml`)."""
+
+    env: EnvConfig = field(default_factory=lambda: EnvConfig(noise=NoiseConfig("none", 0.0)))
+    reward: RewardConfig = field(default_factory=RewardConfig)
+    policy: PolicyConfig = field(default_factory=PolicyConfig)
+    scenario: ScenarioConfig = field(default_factory=ScenarioConfig)
+    seed: int = 0
+    out_dir: str = "results/behaviours"
+    gif: bool = True
+    stats: StatsConfig = field(default_factory=StatsConfig)

@@ -54,9 +54,11 @@ def run_trials(
     *,
     record: bool = False,
     on_trial: Callable[[Trial], None] | None = None,
+    setup: Callable[[GiveWayEnv, int], None] | None = None,
 ) -> list[Trial]:
     """`trials` finished episodes of `policy` on `env` (privileged info on), deterministic
-    actions. With `record`, each trial keeps its trajectory: time [T], pose [T, R, 3],
+    actions. `setup(env, slot)` runs whenever a slot starts an episode (e.g. `env.place` for
+    a fixed layout). With `record`, each trial keeps its trajectory: time [T], pose [T, R, 3],
     velocity [T, R, 2], action [T, R, 2] (what the policy asked for), reached [T, R], goal
     [T, R, 2], contact [T, R] (touching an obstacle)."""
     if trials < 1:
@@ -75,9 +77,16 @@ def run_trials(
         for e in slots:
             frames[e] = []
 
+    def prepare(td: TensorDictBase, slots: np.ndarray) -> TensorDictBase:
+        if setup is not None and slots.size:
+            for e in slots:
+                setup(env, int(e))
+            td = env.observation()
+        start(td, slots)
+        return td
+
     with set_exploration_type(ExplorationType.DETERMINISTIC):
-        td = env.reset()
-        start(td, np.arange(n))
+        td = prepare(env.reset(), np.arange(n))
         while bool((seen < quota).any()):
             td = policy(td)
             td, nxt = env.step_and_maybe_reset(td)
@@ -109,7 +118,7 @@ def run_trials(
                 if on_trial is not None:
                     on_trial(trial)
             if done.any():
-                start(nxt, np.flatnonzero(done))
+                nxt = prepare(nxt, np.flatnonzero(done))
             td = nxt
     return sorted(out, key=lambda t: (t.slot, t.index))
 
