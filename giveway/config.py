@@ -111,6 +111,7 @@ class ModelConfig:
     hidden: list[int] = field(default_factory=lambda: [256, 256])
     init_scale: float = 0.3  # initial policy scale (pre-tanh, biased softplus)
     tanh_loc: bool = True  # bound the TanhNormal's pre-squash mean (TorchRL's tanh_loc)
+    distribution: str = "tanh_normal"  # tanh_normal | normal (Gaussian, clipped by the env)
 
 
 @dataclass

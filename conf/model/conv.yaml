@@ -3,3 +3,4 @@ defaults:
   - patch
   - _self_
 encoder: conv
+distribution: tanh_normal    # tanh_normal | normal (a Gaussian in action units, clipped by the env)

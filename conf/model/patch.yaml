@@ -4,3 +4,4 @@ map_features: 64
 hidden: [256, 256]
 init_scale: 0.3
 tanh_loc: true           # bound the TanhNormal's pre-squash mean
+distribution: tanh_normal    # tanh_normal | normal (a Gaussian in action units, clipped by the env)

@@ -17,13 +17,20 @@ import torch
 from tensordict.nn import TensorDictModule, TensorDictSequential
 from torch import nn
 from torchrl.data import Composite
-from torchrl.modules import MultiAgentMLP, NormalParamExtractor, ProbabilisticActor, TanhNormal
+from torchrl.modules import (
+    IndependentNormal,
+    MultiAgentMLP,
+    NormalParamExtractor,
+    ProbabilisticActor,
+    TanhNormal,
+)
 
 from giveway.config import ModelConfig
 
 # Fixed input scaling of the state [w, v, roll, pitch, goal x, goal y]: unit-ish ranges.
 STATE_SCALE = torch.tensor([1 / 0.75, 1 / 0.75, 1.0, 1.0, 1 / 5.0, 1 / 5.0])
 ENCODERS = ("patch", "conv")
+DISTRIBUTIONS = ("tanh_normal", "normal")
 
 
 class PatchEmbedding(nn.Module):
@@ -121,19 +128,30 @@ def make_actor(cfg: ModelConfig, action_spec: Composite, num_robots: int) -> Pro
         in_keys=[("agents", "pfeat")],
         out_keys=[("agents", "loc"), ("agents", "scale")],
     )
+    if cfg.distribution not in DISTRIBUTIONS:
+        raise ValueError(
+            f"model.distribution: unknown {cfg.distribution!r}; known: {list(DISTRIBUTIONS)}"
+        )
     spec = action_spec["agents", "action"]
+    if cfg.distribution == "normal":
+        # a Gaussian in action units, clipped by the env: no tanh to saturate, and a
+        # closed-form entropy; tanh_loc keeps the mean within ~1.5x the bounds
+        dist, kwargs = IndependentNormal, {"tanh_loc": cfg.tanh_loc, "upscale": 1.0}
+    else:
+        # tanh_loc bounds the pre-squash mean, so the mean cannot saturate the tanh
+        dist = TanhNormal
+        kwargs = {
+            "low": spec.space.low[0, 0],
+            "high": spec.space.high[0, 0],
+            "tanh_loc": cfg.tanh_loc,
+        }
     return ProbabilisticActor(
         TensorDictSequential(feat, params),
         in_keys=[("agents", "loc"), ("agents", "scale")],
         out_keys=[("agents", "action")],
         spec=action_spec,
-        distribution_class=TanhNormal,
-        # tanh_loc bounds the pre-squash mean, so the mean cannot saturate the tanh
-        distribution_kwargs={
-            "low": spec.space.low[0, 0],
-            "high": spec.space.high[0, 0],
-            "tanh_loc": cfg.tanh_loc,
-        },
+        distribution_class=dist,
+        distribution_kwargs=kwargs,
         return_log_prob=True,
         log_prob_key=("agents", "action_log_prob"),
     )

@@ -1,0 +1,1 @@
+"""Post-hoc analysis of recorded episodes: behaviour detectors and figures."""
