@@ -151,20 +151,39 @@ def main(dcfg: DictConfig) -> None:
         print(f"error: {str(err).splitlines()[0]}", file=sys.stderr)
         sys.exit(2)
     if cfg.scenario.name == "all":
-        entries = [
-            (
-                d["title"] + f" — {d['outcome']}",
-                f"{d['stem']}.png",
-                f"{d['stem']}.gif" if cfg.gif else None,
-                "detected: "
-                + (", ".join(d["behaviours"]) or "none")
-                + "; the paper saw: "
-                + (", ".join(d["expected"]) or "–"),
-            )
-            for d in done
+        summary = [
+            {k: v for k, v in d.items() if k != "trajectory"} | {"gif": cfg.gif} for d in done
         ]
-        plot_gallery_index(entries, out / f"index_{cfg.policy.name}.md")
-        print(f"gallery: {out / f'index_{cfg.policy.name}.md'}")
+        (out / f"summary_{cfg.policy.name}.json").write_text(json.dumps(summary, indent=1))
+        print(f"gallery: {gallery(out)}")
+
+
+def gallery(out: Path) -> Path:
+    """index.md over every method's scenario summary in `out` (scenario by scenario)."""
+    done = []
+    for f in sorted(out.glob("summary_*.json")):
+        done += json.loads(f.read_text())
+    done.sort(key=lambda d: (d["scenario"], d["stem"]))
+    entries = [
+        (
+            d["title"] + f" — {d['outcome']}",
+            f"{d['stem']}.png",
+            f"{d['stem']}.gif" if d["gif"] else None,
+            "detected: "
+            + (", ".join(d["behaviours"]) or "none")
+            + "; the paper saw: "
+            + (", ".join(d["expected"]) or "–"),
+        )
+        for d in done
+    ]
+    intro = (
+        "The scenarios of SPEC section 9 (`conf/scenario/`), run with "
+        "`python experiments/behaviours.py policy=<name> scenario=all`; behaviours are "
+        "detected by the rules of `giveway/analysis/behaviours.py`, not by eye."
+    )
+    if (out / "frequencies.md").exists():
+        intro += " How often each behaviour appears per method: [frequencies.md](frequencies.md)."
+    return plot_gallery_index(entries, out / "index.md", intro=intro)
 
 
 if __name__ == "__main__":
