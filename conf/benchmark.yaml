@@ -19,6 +19,7 @@ hybrid_astar:          # the paper's default for the slow planner: 30 trials at 
   trials: 30
   gaps: [1.5]
 out_dir: results
+summary_only: false   # only redraw out_dir/tables.md from the JSON files there
 progress: true
 
 reward:

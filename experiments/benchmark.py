@@ -12,6 +12,7 @@ the Markdown tables beside the paper's numbers, with each method's throughput
 
 from __future__ import annotations
 
+import json
 import os
 import sys
 import time
@@ -61,11 +62,14 @@ def main(cfg: DictConfig) -> None:
     env = structured(EnvConfig, cfg.env, "env")
     reward = structured(RewardConfig, cfg.reward, "reward")
     out_dir = Path(cfg.out_dir)
-    md = [
-        f"# Tables I and II, measured\n\nMachine: {machine()}. Command: `python "
-        f"experiments/benchmark.py {' '.join(sys.argv[1:])}`; seed {cfg.seed}; "
-        f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}.\n"
-    ]
+    if cfg.summary_only:  # redraw tables.md from the JSON files already in out_dir
+        write_summary(out_dir, tuple(cfg.gaps))
+        return
+    header = (
+        f"Machine: {machine()}. Command: `python experiments/benchmark.py "
+        f"{' '.join(sys.argv[1:])}`; seed {cfg.seed}; "
+        f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}."
+    )
     for table, env_cfg in profiles(env, cfg.noisy).items():
         results = []
         for name in cfg.methods:
@@ -88,17 +92,33 @@ def main(cfg: DictConfig) -> None:
             )
             obj = result_json(res, config)
             obj.pop("per_trial")
+            obj["measured"] = header
             results.append(obj)
             print(f"{table} {name}: {res['trials_per_minute']:.0f} trials/minute", flush=True)
         write_json(out_dir / f"{table}.json", results)
+    write_summary(out_dir, tuple(cfg.gaps))
+    print(f"results: {out_dir}/table1.json, table2.json, tables.md")
+
+
+def write_summary(out_dir: Path, gaps: tuple[float, ...]) -> Path:
+    """tables.md from table1.json / table2.json: ours beside the paper's, throughput, and
+    every metric per gap."""
+    md = ["# Tables I and II, measured\n"]
+    for table in ("table1", "table2"):
+        path = out_dir / f"{table}.json"
+        if not path.exists():
+            continue
+        results = json.loads(path.read_text())
+        if table == "table1" and results:
+            r0 = results[0]
+            md.append((r0.get("measured") or f"Machine: {r0.get('machine', '?')}.") + "\n")
         title = (
             "Table I (nominal sensors)"
             if table == "table1"
             else ("Table II analogue (`env/noise=noisy`)")
         )
         md.append(f"## {title}\n")
-        paper = None if table == "table2" else PAPER_TABLE1
-        md.append(table1(results, tuple(cfg.gaps), paper=paper))
+        md.append(table1(results, gaps, paper=PAPER_TABLE1 if table == "table1" else None))
         if table == "table2":
             md.append(
                 "\nThe paper's noisy results (MAPPO only, 0 RC in all): "
@@ -112,8 +132,9 @@ def main(cfg: DictConfig) -> None:
         md.append("\nPer gap, every metric:\n")
         for r in results:
             md.append(f"**{r['method']}**\n\n{per_gap_table(r)}\n")
-    (out_dir / "tables.md").write_text("\n".join(md) + "\n")
-    print(f"results: {out_dir}/table1.json, table2.json, tables.md")
+    out = out_dir / "tables.md"
+    out.write_text("\n".join(md) + "\n")
+    return out
 
 
 if __name__ == "__main__":

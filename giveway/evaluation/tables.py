@@ -73,7 +73,7 @@ def table1(
     paper: dict[str, dict[str, str]] | None = PAPER_TABLE1,
 ) -> str:
     """Methods x gaps like the paper's Table I (success %, failures), TTG leader & follower
-    at the narrowest gap each method was run at, the follower's delay; with `paper`, the
+    and the follower's delay at the narrowest gap with a success; with `paper`, the
     paper's cell below ours where it has one."""
     keys = [_gap_key(g) for g in gaps]
     head = (
@@ -85,11 +85,16 @@ def table1(
     for res in results:
         by_gap = {_gap_key(r["gap"]): r for r in res["rows"]}
         cells = [cell(by_gap[k]) if k in by_gap else "–" for k in keys]
-        last = by_gap[next((k for k in reversed(keys) if k in by_gap), keys[0])] if by_gap else None
+        # times at the narrowest gap with a successful trial (noted when not the narrowest)
+        timed = [k for k in reversed(keys) if k in by_gap and by_gap[k]["ttg_leader_mean"]]
+        last = by_gap[timed[0]] if timed else None
+        note = f" (at {timed[0]} m)" if timed and timed[0] != keys[-1] else ""
         ttg = (
-            f"{_num(last['ttg_leader_mean'])} & {_num(last['ttg_follower_mean'])}" if last else "–"
+            f"{_num(last['ttg_leader_mean'])} & {_num(last['ttg_follower_mean'])}{note}"
+            if last
+            else "–"
         )
-        delay = _num(last["follower_delay_mean"]) if last else "–"
+        delay = _num(last["follower_delay_mean"]) + note if last else "–"
         lines.append(f"| {res['method']} | " + " | ".join(cells) + f" | {ttg} | {delay} |")
         if paper and res["method"] in paper:
             p = paper[res["method"]]

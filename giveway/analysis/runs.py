@@ -1,0 +1,130 @@
+"""A training run's scalar logs as one table, and the trimmed CSV of it that gets committed.
+
+`giveway.training.loop` logs through TorchRL's CSVLogger: one headerless `frames,value` file
+per scalar under `<run_dir>/logs/scalars/<group>/<name>.csv`, written while training runs and
+appended to when a run resumes. Those files are too many and too large to commit, and the
+notebook must not depend on a run directory, so `export_run` writes one small CSV with a
+header (the same format as the hand-made files in `results/probes/`), and `read_csv` reads
+either back. numpy and the csv module only: pandas is not a dependency.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+# What the figures and the probes' READMEs use; every one is logged by the training loop
+# (train/* by `_batch_metrics` and `_update`, curriculum/* by `Curriculum.log`, eval/* every
+# `eval.every_batches` batches, time/* per batch).
+COLUMNS: tuple[str, ...] = (
+    "frames",
+    "train/goal_success",
+    "train/success",
+    "train/robot_collision",
+    "train/obstacle_contact",
+    "train/episode_return",
+    "curriculum/k_mean",
+    "curriculum/k_min",
+    "curriculum/gap_mean",
+    "curriculum/phase_mean",
+    "eval/success",
+    "time/minutes",
+    "time/fps",
+    "train/entropy",
+    "train/kl_approx",
+)
+DIGITS = 4  # significant digits in exported files: plenty for curves, keeps files small
+
+
+def _scalars_dir(run_dir: Path) -> Path:
+    """Accept the run directory itself, or its `logs/` or `logs/scalars/` below it."""
+    for d in (run_dir / "logs" / "scalars", run_dir / "scalars", run_dir):
+        if d.is_dir() and any(d.rglob("*.csv")):
+            return d
+    raise FileNotFoundError(
+        f"no scalar logs under {run_dir} (expected logs/scalars/<group>/<name>.csv from "
+        "the csv logger; a wandb run keeps its scalars in wandb)"
+    )
+
+
+def _read_scalar(path: Path) -> dict[int, float]:
+    """frames -> value; a repeated frames value (a resumed run appends) keeps the last row.
+    Malformed rows are skipped: the file may be read while its last line is being written."""
+    out: dict[int, float] = {}
+    with path.open(newline="") as f:
+        for row in csv.reader(f):
+            if len(row) != 2:
+                continue
+            try:
+                out[int(float(row[0]))] = float(row[1])
+            except ValueError:
+                continue
+    return out
+
+
+def load_run(run_dir: str | Path) -> dict[str, np.ndarray]:
+    """Every scalar of a run on one frames axis: "frames" (int64, ascending, unique) plus
+    one float column per "group/name", NaN where that scalar was not logged at that step."""
+    root = _scalars_dir(Path(run_dir))
+    series: dict[str, dict[int, float]] = {}
+    for path in sorted(root.rglob("*.csv")):
+        name = path.relative_to(root).with_suffix("").as_posix()
+        if name == "frames":  # the loop logs the step as a scalar too; it is the index here
+            continue
+        series[name] = _read_scalar(path)
+    frames = np.array(sorted({f for s in series.values() for f in s}), dtype=np.int64)
+    index = {f: i for i, f in enumerate(frames.tolist())}
+    table: dict[str, np.ndarray] = {"frames": frames}
+    for name, values in series.items():
+        col = np.full(len(frames), np.nan)
+        for f, v in values.items():
+            col[index[f]] = v
+        table[name] = col
+    return table
+
+
+def _fmt(value: float) -> str:
+    return "" if not math.isfinite(value) else f"{value:.{DIGITS}g}"
+
+
+def export_run(run_dir: str | Path, out_csv: str | Path, columns: Sequence[str] = COLUMNS) -> Path:
+    """Write `columns` of `load_run(run_dir)` as one CSV with a header; a column the run did
+    not log stays empty, values keep DIGITS significant digits (frames exact). Rows where
+    none of the chosen columns was logged are dropped."""
+    table = load_run(run_dir)
+    columns = list(columns)
+    if "frames" not in columns:
+        columns.insert(0, "frames")
+    n = len(table["frames"])
+    data = {c: table.get(c, np.full(n, np.nan)) for c in columns if c != "frames"}
+    out = Path(out_csv)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with out.open("w", newline="") as f:
+        w = csv.writer(f, lineterminator="\n")
+        w.writerow(columns)
+        for i, frames in enumerate(table["frames"].tolist()):
+            if data and all(not np.isfinite(col[i]) for col in data.values()):
+                continue
+            w.writerow(str(frames) if c == "frames" else _fmt(data[c][i]) for c in columns)
+    return out
+
+
+def read_csv(path: str | Path) -> dict[str, np.ndarray]:
+    """An exported (or probe) CSV as columns: float arrays, NaN for empty cells, "frames" as
+    int64. Both formats share the header + one-row-per-batch layout and differ only in which
+    columns they have, so callers check for a column rather than for a format."""
+    with Path(path).open(newline="") as f:
+        rows = list(csv.reader(f))
+    if not rows:
+        raise ValueError(f"{path}: empty file (expected a header row)")
+    header, body = rows[0], [r for r in rows[1:] if r]
+    cols: dict[str, np.ndarray] = {}
+    for j, name in enumerate(header):
+        cells = [r[j] if j < len(r) else "" for r in body]
+        col = np.array([float(c) if c.strip() else np.nan for c in cells], dtype=float)
+        cols[name] = col.astype(np.int64) if name == "frames" else col
+    return cols

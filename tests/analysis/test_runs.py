@@ -1,0 +1,108 @@
+import csv
+
+import numpy as np
+import pytest
+
+from giveway.analysis.runs import COLUMNS, export_run, load_run, read_csv
+
+
+def _write(root, name, rows):
+    path = root / "logs" / "scalars" / f"{name}.csv"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text("".join(f"{f},{v}\n" for f, v in rows))
+
+
+@pytest.fixture
+def run_dir(tmp_path):
+    """Three batches; the run resumed at 8192 (rows appended again, the second ones win),
+    eval logged every second batch, and the last line of one file half-written."""
+    run = tmp_path / "run"
+    _write(run, "frames", [(4096, 4096), (8192, 8192), (12288, 12288)])
+    _write(
+        run,
+        "train/goal_success",
+        [(4096, 50.0), (8192, 60.0), (8192, 62.5), (12288, 75.0)],
+    )
+    _write(run, "curriculum/k_mean", [(4096, 400.0), (8192, 380.0), (12288, 361.123456)])
+    _write(run, "eval/success", [(8192, 10.0)])
+    _write(run, "time/minutes", [(4096, 0.0712345678), (8192, 0.14), (12288, 0.21)])
+    path = run / "logs" / "scalars" / "time" / "minutes.csv"
+    path.write_text(path.read_text() + "16384,0.2")  # being written: no newline yet, kept
+    with path.open("a") as f:
+        f.write("\n20480\n")  # a truncated row: skipped
+    return run
+
+
+def test_load_run_aligns_scalars_on_frames(run_dir):
+    t = load_run(run_dir)
+    assert t["frames"].dtype == np.int64
+    assert t["frames"].tolist() == [4096, 8192, 12288, 16384]
+    assert set(t) == {  # the logged "frames" scalar is the index, not a column
+        "frames",
+        "train/goal_success",
+        "curriculum/k_mean",
+        "eval/success",
+        "time/minutes",
+    }
+    np.testing.assert_array_equal(t["train/goal_success"], [50.0, 62.5, 75.0, np.nan])
+    np.testing.assert_array_equal(t["eval/success"], [np.nan, 10.0, np.nan, np.nan])
+    assert t["time/minutes"][-1] == pytest.approx(0.2)
+
+
+def test_load_run_sorts_rows_written_out_of_order(tmp_path):
+    _write(tmp_path, "train/success", [(300, 3.0), (100, 1.0), (200, 2.0), (100, 1.5)])
+    t = load_run(tmp_path)
+    assert t["frames"].tolist() == [100, 200, 300]
+    assert t["train/success"].tolist() == [1.5, 2.0, 3.0]
+
+
+def test_load_run_without_logs_says_so(tmp_path):
+    with pytest.raises(FileNotFoundError, match="no scalar logs"):
+        load_run(tmp_path)
+
+
+def test_export_then_read_round_trips(run_dir, tmp_path):
+    out = export_run(run_dir, tmp_path / "out" / "seed0.csv")
+    with out.open() as f:
+        rows = list(csv.reader(f))
+    assert rows[0] == list(COLUMNS)
+    assert len(rows) == 5  # header + 4 frames values
+    i = COLUMNS.index
+    assert rows[2][i("train/goal_success")] == "62.5"
+    assert rows[3][i("curriculum/k_mean")] == "361.1"  # 4 significant digits
+    assert rows[1][i("time/minutes")] == "0.07123"
+    assert rows[1][i("eval/success")] == ""  # sparse: empty between evaluations
+    assert rows[1][i("train/entropy")] == ""  # not logged by this run at all
+
+    back = read_csv(out)
+    assert list(back) == list(COLUMNS)
+    assert back["frames"].tolist() == [4096, 8192, 12288, 16384]
+    np.testing.assert_array_equal(back["eval/success"], [np.nan, 10.0, np.nan, np.nan])
+    assert np.isnan(back["train/kl_approx"]).all()
+    np.testing.assert_allclose(back["curriculum/k_mean"][:3], [400, 380, 361.1])
+
+
+def test_export_keeps_only_the_chosen_columns_and_drops_empty_rows(run_dir, tmp_path):
+    out = export_run(run_dir, tmp_path / "e.csv", columns=["eval/success", "train/nothing"])
+    back = read_csv(out)
+    assert list(back) == ["frames", "eval/success", "train/nothing"]
+    assert back["frames"].tolist() == [8192]  # the only row with a chosen value
+    assert np.isnan(back["train/nothing"]).all()
+
+
+def test_read_csv_reads_the_probe_format(tmp_path):
+    path = tmp_path / "probe.csv"
+    path.write_text(
+        "frames,train/goal_success,curriculum/k_mean,eval/success\n"
+        "4096,93.75,400,\n"
+        "8192,81.25,380,0\n"
+    )
+    t = read_csv(path)
+    assert t["frames"].tolist() == [4096, 8192]
+    np.testing.assert_array_equal(t["eval/success"], [np.nan, 0.0])
+
+
+def test_read_csv_refuses_an_empty_file(tmp_path):
+    (tmp_path / "e.csv").write_text("")
+    with pytest.raises(ValueError, match="header"):
+        read_csv(tmp_path / "e.csv")
