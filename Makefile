@@ -3,7 +3,7 @@ PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: setup train test bench lint clean
+.PHONY: setup train test bench benchmark gallery demo lint clean
 
 STAMP := $(VENV)/.installed
 
@@ -26,6 +26,16 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python experiments/bench_env.py | tee results/bench_env.jsonl
 	$(BIN)/python experiments/bench_train.py | tee results/bench_train.jsonl
+
+benchmark: $(STAMP)  # every method through the one evaluation: results/table{1,2}.json, tables.md
+	$(BIN)/python experiments/benchmark.py
+
+gallery: $(STAMP)  # the behaviour scenarios for the scripted methods: results/behaviours/
+	for p in prior brw rr; do $(BIN)/python experiments/behaviours.py policy=$$p scenario=all; done
+
+demo: $(STAMP)  # the shipped policy on the three gaps, and one episode drawn (no training)
+	$(BIN)/python experiments/evaluate.py policy=mappo eval.trials=20
+	$(BIN)/python experiments/behaviours.py policy=mappo scenario=A out_dir=outputs/demo
 
 lint: $(STAMP)
 	$(BIN)/ruff check giveway experiments tests
