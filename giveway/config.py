@@ -53,6 +53,7 @@ class EnvConfig:
     friction: float = 0.1
     privileged_info: bool = True  # per-robot ground truth under ("agents", "info")
     prior_priority: str = "random"  # the bootstrap prior's give-way rule: random | right_first
+    prior_weight_obs: bool = False  # also output ("agents", "prior_weight"): k/k0 per robot
     noise: NoiseConfig = field(default_factory=NoiseConfig)
 
     @property
@@ -112,6 +113,7 @@ class ModelConfig:
     init_scale: float = 0.3  # initial policy scale (pre-tanh, biased softplus)
     tanh_loc: bool = True  # bound the TanhNormal's pre-squash mean (TorchRL's tanh_loc)
     distribution: str = "tanh_normal"  # tanh_normal | normal (Gaussian, clipped by the env)
+    critic_prior_weight: bool = False  # the critic also reads the slot's bootstrap weight
 
 
 @dataclass

@@ -231,6 +231,8 @@ class GiveWayEnv(EnvBase):
         }
         if self.cfg.privileged_info:
             agents["info"] = agent_info
+        if self.cfg.prior_weight_obs:  # for a critic that knows the prior's share
+            agents["prior_weight"] = Unbounded((*ar, 1))
         self.observation_spec = Composite(agents=Composite(agents, shape=ar), info=info, shape=(n,))
         self.action_spec = Composite(
             agents=Composite(
@@ -457,6 +459,9 @@ class GiveWayEnv(EnvBase):
         }
         if rewards is not None:
             agents["reward"] = t(rewards[..., None].astype(np.float32))
+        if self.cfg.prior_weight_obs:
+            weight = self.slot_params["bootstrap_weight"].to(torch.float32)
+            agents["prior_weight"] = weight[:, None, None].expand(n, r, 1).clone()
         if self.cfg.privileged_info:
             agents["info"] = {
                 "pose": t(self.world.pose.astype(np.float32)),

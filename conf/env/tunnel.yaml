@@ -25,3 +25,4 @@ physics_substeps: 2
 friction: 0.1
 privileged_info: true
 prior_priority: random     # the bootstrap prior's give-way rule: random (SPEC) | right_first
+prior_weight_obs: false    # output ("agents", "prior_weight"); training sets it from model.critic_prior_weight

@@ -104,10 +104,12 @@ class AgentFeatures(nn.Module):
 OBS_KEYS = [("agents", "observation", "state"), ("agents", "observation", "occupancy")]
 
 
-def _head(cfg: ModelConfig, outputs: int, num_robots: int, centralized: bool) -> MultiAgentMLP:
+def _head(
+    cfg: ModelConfig, outputs: int, num_robots: int, centralized: bool, extra_inputs: int = 0
+) -> MultiAgentMLP:
     """Per-robot MLP over the robots' features, parameters shared across robots."""
     return MultiAgentMLP(
-        n_agent_inputs=6 + cfg.map_features,
+        n_agent_inputs=6 + cfg.map_features + extra_inputs,
         n_agent_outputs=outputs,
         n_agents=num_robots,
         centralized=centralized,
@@ -157,11 +159,28 @@ def make_actor(cfg: ModelConfig, action_spec: Composite, num_robots: int) -> Pro
     )
 
 
+class _WithPriorWeight(nn.Module):
+    """Critic features plus the MA_bootstrap weight k/k0 of the robot's env slot."""
+
+    def forward(self, feat: torch.Tensor, weight: torch.Tensor) -> torch.Tensor:
+        return torch.cat([feat, weight.to(feat.dtype)], dim=-1)
+
+
 def make_critic(cfg: ModelConfig, num_robots: int) -> TensorDictSequential:
-    """Centralised critic: every robot's features in, one value per robot out."""
+    """Centralised critic: every robot's features in, one value per robot out. With
+    `model.critic_prior_weight` it also reads the slot's bootstrap weight (training-only
+    information: the prior's share is part of the dynamics, so values depend on it)."""
     feat = TensorDictModule(AgentFeatures(cfg), in_keys=OBS_KEYS, out_keys=[("agents", "vfeat")])
-    head = _head(cfg, 1, num_robots, centralized=True)
+    extra = int(cfg.critic_prior_weight)
+    head = _head(cfg, 1, num_robots, centralized=True, extra_inputs=extra)
     value = TensorDictModule(
         head, in_keys=[("agents", "vfeat")], out_keys=[("agents", "state_value")]
     )
-    return TensorDictSequential(feat, value)
+    if not extra:
+        return TensorDictSequential(feat, value)
+    join = TensorDictModule(
+        _WithPriorWeight(),
+        in_keys=[("agents", "vfeat"), ("agents", "prior_weight")],
+        out_keys=[("agents", "vfeat")],
+    )
+    return TensorDictSequential(feat, join, value)

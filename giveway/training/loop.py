@@ -183,7 +183,9 @@ def train(config: Any, hooks: Sequence[Hook] = ()) -> Path:
     the end; their `log()` scalars are logged and their state is checkpointed."""
     cfg = structured(TrainConfig, config, "config")
     check(cfg)
-    cfg.env = replace(cfg.env, privileged_info=False)  # the prior runs inside the env
+    cfg.env = replace(  # the prior runs inside the env; the critic may read its weight
+        cfg.env, privileged_info=False, prior_weight_obs=cfg.model.critic_prior_weight
+    )
     torch.manual_seed(cfg.seed)
     np.random.seed(cfg.seed)
     random.seed(cfg.seed)

@@ -262,3 +262,27 @@ def test_training_env_scales_rewards_but_logs_spec_units():
     td = env.rand_step(env.reset())
     assert torch.allclose(td["next", "agents", "reward"], torch.tensor(-0.1 * 0.001), atol=4e-5)
     assert torch.allclose(td["next", "agents", "episode_reward"], torch.tensor(-0.1), atol=0.04)
+
+
+def test_critic_can_read_the_bootstrap_weight(tmp_path):
+    """model.critic_prior_weight: the env outputs ("agents", "prior_weight") = k/k0 and the
+    critic reads it; the actor does not (its inputs stay the robot's own observation)."""
+    from giveway.env import GiveWayEnv
+    from giveway.training.mappo import make_learner
+
+    run_dir = train(cfg(tmp_path, "model.critic_prior_weight=true"))
+    state = load_checkpoint(run_dir / "checkpoint.pt")
+    assert state["config"]["env"]["prior_weight_obs"] is True
+    env = GiveWayEnv(num_envs=2, seed=0, prior_weight_obs=True)
+    env.set_slot_params(bootstrap_weight=0.5)
+    td = env.reset()
+    assert torch.all(td["agents", "prior_weight"] == 0.5)
+    from giveway.config import AlgoConfig, ModelConfig
+
+    learner = make_learner(ModelConfig(critic_prior_weight=True), AlgoConfig(), env)
+    assert ("agents", "prior_weight") not in learner.actor.in_keys
+    a = learner.critic(td.clone())["agents", "state_value"]
+    td["agents", "prior_weight"] = torch.zeros_like(td["agents", "prior_weight"])
+    b = learner.critic(td)["agents", "state_value"]
+    assert not torch.allclose(a, b)  # the weight reaches the value
+    env.close()
