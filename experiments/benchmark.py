@@ -41,6 +41,7 @@ from giveway.evaluation.tables import (  # noqa: E402
     write_json,
 )
 from giveway.policies.registry import METHODS  # noqa: E402
+from giveway.training.checkpoint import CheckpointError  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -55,6 +56,14 @@ def profiles(env: EnvConfig, noisy: bool) -> dict[str, EnvConfig]:
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="benchmark")
 def main(cfg: DictConfig) -> None:
+    try:
+        run(cfg)
+    except (ValueError, KeyError, TypeError, OSError, CheckpointError) as err:
+        print(f"error: {str(err).splitlines()[0]}", file=sys.stderr)
+        sys.exit(2)
+
+
+def run(cfg: DictConfig) -> None:
     unknown = [m for m in cfg.methods if m not in METHODS]
     if unknown or not cfg.methods:
         print(f"error: methods: unknown {unknown}; known: {list(METHODS)}", file=sys.stderr)
@@ -83,7 +92,7 @@ def main(cfg: DictConfig) -> None:
             if name == "hybrid_astar":
                 ev = replace(ev, trials=cfg.hybrid_astar.trials, gaps=list(cfg.hybrid_astar.gaps))
             policy = PolicyConfig(name=name, checkpoint=cfg.checkpoint if name == "mappo" else None)
-            if name == "mappo" and not Path(cfg.checkpoint).is_file():
+            if name == "mappo" and not (cfg.checkpoint and Path(cfg.checkpoint).is_file()):
                 print(f"note: skipping mappo, no checkpoint at {cfg.checkpoint}", file=sys.stderr)
                 continue
             res = evaluate(policy, env_cfg, ev, reward)

@@ -1,17 +1,19 @@
 """Evaluate one method over gaps: the paper's Table I (SPEC section 8) for that method.
 
-    python experiments/evaluate.py policy=brw eval.trials=100 eval.out=results/brw.json
-    python experiments/evaluate.py policy=mappo policy.checkpoint=runs/.../checkpoint.pt
-    python experiments/evaluate.py policy=rr env/noise=noisy           # Table II analogue
-    python experiments/evaluate.py policy=prior env=road env.heading_noise=0.3
+python experiments/evaluate.py policy=brw eval.trials=100 eval.out=results/brw.json
+python experiments/evaluate.py policy=mappo policy.checkpoint=runs/.../checkpoint.pt
+python experiments/evaluate.py policy=rr env/noise=noisy           # Table II analogue
+python experiments/evaluate.py policy=prior env=road env.heading_noise=0.3
 """
 
 from __future__ import annotations
 
 import os
 import sys
+from pathlib import Path
 
 import hydra
+from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -25,9 +27,22 @@ from giveway.training.checkpoint import CheckpointError  # noqa: E402
 def main(cfg: DictConfig) -> None:
     try:
         c = structured(EvaluateConfig, cfg, "config")
+        given = {o.split("=")[0].lstrip("+~") for o in HydraConfig.get().overrides.task}
+        if c.policy.eval_trials is not None and "eval.trials" not in given:
+            c.eval.trials = c.policy.eval_trials
+        if c.policy.eval_gaps is not None and "eval.gaps" not in given:
+            c.eval.gaps = list(c.policy.eval_gaps)
+        if c.policy.eval_trials is not None or c.policy.eval_gaps is not None:
+            print(f"{c.policy.name}: {c.eval.trials} trials at {c.eval.gaps} m", file=sys.stderr)
+        if c.eval.out:  # fail now, not after every trial has run
+            Path(c.eval.out).parent.mkdir(parents=True, exist_ok=True)
         result = evaluate(c.policy, c.env, c.eval, c.reward)
-    except (ValueError, KeyError, FileNotFoundError, CheckpointError) as err:
-        print(f"error: {str(err).splitlines()[0].strip(chr(34) + chr(39))}", file=sys.stderr)
+    except (ValueError, KeyError, OSError, CheckpointError) as err:
+        msg = str(err).splitlines()[0]
+        print(
+            f"error: {msg.strip(chr(34) + chr(39)) if isinstance(err, KeyError) else msg}",
+            file=sys.stderr,
+        )
         sys.exit(2)
     print(per_gap_table(result))
     print()

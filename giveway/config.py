@@ -214,6 +214,10 @@ class PolicyConfig:
     name: str = "mappo"
     checkpoint: str | None = "checkpoints/giveway_mappo.pt"  # for `mappo`
     params: dict[str, Any] = field(default_factory=dict)  # a controller's keyword arguments
+    # the method's own default evaluation, used unless eval.trials / eval.gaps are given
+    # (SPEC 7: Hybrid A* is slow, the paper ran it 30 times at 1.5 m)
+    eval_trials: int | None = None
+    eval_gaps: list[float] | None = None
 
 
 @dataclass

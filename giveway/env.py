@@ -531,6 +531,7 @@ class GiveWayEnv(EnvBase):
         self._reset_world(slot)
         self.world.place_robots(slot, poses)
         self.prev_pose[slot] = poses
+        self.prior.reset(slot, self._episode_rng[slot], poses[:, 1])  # its priority: these starts
         if goals is not None:
             self.goal[slot] = np.asarray(goals, dtype=np.float64).reshape(self.num_robots, 2)
         self._observe(np.array([slot]), reset=True)

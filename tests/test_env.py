@@ -325,20 +325,28 @@ def _rss_mb() -> float:
 
 
 def test_progress_shaping_telescopes_to_the_progress_made(quiet_env):
-    """reward.progress adds shaping * (path before - path after) each step: over an episode it
-    sums to the path progress, so ending early earns nothing extra."""
+    """reward.progress adds shaping * (path before - path after) each step: over an episode
+    through the gap to the goal it sums to the path length at the start."""
     import torch
 
-    plain = quiet_env(num_envs=1, num_robots=1, gap_width=2.0, seed=0)
-    shaped = quiet_env(num_envs=1, num_robots=1, gap_width=2.0, seed=0, reward={"progress": 10.0})
-    tds = [plain.reset(), shaped.reset()]
-    start = shaped._path_length(shaped.world.pose).copy()
+    kw = dict(num_envs=1, num_robots=1, gap_width=2.0, seed=0)
+    plain = quiet_env(**kw)
+    shaped = quiet_env(**kw, reward={"progress": 10.0})
+    start = None
     total = [0.0, 0.0]
-    for _ in range(30):
-        for i, env in enumerate((plain, shaped)):
-            tds[i]["agents", "action"] = torch.tensor([[[0.75, 0.2]]])
-            out = env.step(tds[i])
+    for i, env in enumerate((plain, shaped)):
+        env.set_slot_params(bootstrap_weight=1.0)  # the prior drives, the policy adds 0
+        td = env.reset()
+        if i:
+            start = float(env._path_length(env.world.pose)[0, 0])
+        for _ in range(400):
+            td["agents", "action"] = torch.zeros(1, 1, 2)
+            out = env.step(td)
             total[i] += float(out["next", "agents", "reward"].sum())
-            tds[i] = out["next"]
-    end = shaped._path_length(shaped.world.pose)
-    assert total[1] - total[0] == pytest.approx(10.0 * float(start[0, 0] - end[0, 0]), rel=1e-4)
+            td = out["next"]
+            if bool(td["done"].all()):
+                break
+        assert bool(td["info", "all_reached"].all())  # through the gap, at the goal
+    end = float(shaped._path_length(shaped.world.pose)[0, 0])
+    assert end < 0.5
+    assert total[1] - total[0] == pytest.approx(10.0 * (start - end), rel=1e-4)

@@ -2,3 +2,5 @@
 name: gap_follow
 checkpoint: null
 params: {}
+eval_trials: null   # the method's own default evaluation (see hybrid_astar)
+eval_gaps: null

@@ -3,3 +3,5 @@
 name: mappo
 checkpoint: checkpoints/giveway_mappo.pt
 params: {}
+eval_trials: null   # the method's own default evaluation (see hybrid_astar)
+eval_gaps: null

@@ -161,6 +161,10 @@ def evaluate(
         raise ValueError(f"eval.trials must be >= 1, got {cfg.trials}")
     if cfg.num_envs < 1:
         raise ValueError(f"eval.num_envs must be >= 1, got {cfg.num_envs}")
+    if cfg.torch_threads < 1:
+        raise ValueError(f"eval.torch_threads must be >= 1, got {cfg.torch_threads}")
+    if any(g <= 0 for g in cfg.gaps):
+        raise ValueError(f"eval.gaps must be positive widths in metres, got {list(cfg.gaps)}")
     torch.set_num_threads(cfg.torch_threads)
     rows, per_gap, seconds = [], {}, 0.0
     bar = tqdm(

@@ -59,13 +59,15 @@ class Trial:
         out = asdict(self)
         out.pop("trajectory")
         out["ttg"] = [None if math.isnan(t) else t for t in self.ttg]
+        if not math.isfinite(self.min_separation):  # one robot: no pair to measure
+            out["min_separation"] = None
         return out
 
 
 def _mean_std(values: list[float]) -> tuple[float | None, float | None]:
     if not values:
         return None, None
-    std = float(np.std(values, ddof=1)) if len(values) > 1 else 0.0
+    std = float(np.std(values, ddof=1)) if len(values) > 1 else None  # undefined for one
     return float(np.mean(values)), std
 
 

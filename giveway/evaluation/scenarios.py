@@ -19,8 +19,9 @@ from giveway.config import EnvConfig, PolicyConfig, ScenarioConfig, replace
 from giveway.env import GiveWayEnv
 from giveway.evaluation.harness import run_trials
 from giveway.evaluation.metrics import Trial
+from giveway.policies.base import V_MAX
 from giveway.policies.registry import make_policy
-from giveway.sim.geometry import Scene
+from giveway.sim.geometry import Scene, footprint_clearance, footprint_corners
 
 ACTIONS = ("reverse", "stop", "straight")
 ROLES = ("leader", "follower")
@@ -41,10 +42,28 @@ def check_scenario(sc: ScenarioConfig, num_robots: int) -> None:
             )
         if not 0 <= step.start < step.end:
             raise ValueError(f"{where}: needs 0 <= start < end, got {step.start}, {step.end}")
+        if not 0 <= step.speed <= V_MAX:
+            raise ValueError(f"{where}.speed={step.speed}: must lie in [0, {V_MAX}] m/s")
     if sc.poses is not None and len(sc.poses) != num_robots:
         raise ValueError(f"scenario.poses: {len(sc.poses)} poses for {num_robots} robots")
     if sc.separation is not None and sc.separation <= 0.78:
         raise ValueError(f"scenario.separation={sc.separation}: robots 0.78 m wide overlap")
+
+
+def check_layout(poses: np.ndarray, env: GiveWayEnv) -> None:
+    """A fixed start must fit as drawn ones do (SPEC 2): 0.1 m from the side walls and
+    between footprints."""
+    half = env.cfg.corridor_width / 2 - 0.1
+    corners = footprint_corners(poses)
+    if (np.abs(corners[..., 1]) > half).any():
+        raise ValueError(
+            f"scenario: the fixed start does not fit the {env.cfg.corridor_width} m corridor "
+            "with 0.1 m to spare"
+        )
+    for i in range(len(poses)):
+        for j in range(i + 1, len(poses)):
+            if footprint_clearance(poses[i], poses[j]) < 0.1:
+                raise ValueError(f"scenario: robots {i} and {j} start within 0.1 m of each other")
 
 
 def start_layout(sc: ScenarioConfig, env: GiveWayEnv) -> tuple[np.ndarray, np.ndarray] | None:
@@ -58,6 +77,7 @@ def start_layout(sc: ScenarioConfig, env: GiveWayEnv) -> tuple[np.ndarray, np.nd
         poses = np.stack([np.full(r, -cfg.start_distance), ys, np.zeros(r)], -1)
     else:
         return None
+    check_layout(poses, env)
     if sc.goals is not None:
         goals = np.asarray(sc.goals, dtype=float)
     else:  # crossing: the leftmost start gets the rightmost goal

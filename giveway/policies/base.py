@@ -123,7 +123,7 @@ class ControllerPolicy(TensorDictModuleBase):
     """A `Controller` as a TensorDict policy for a batched `GiveWayEnv`.
 
     A slot whose episode time is 0 has just started an episode: its controller state is reset
-    with a generator seeded by (seed, slot, episode number), so a method's random choices
+    with a generator seeded by (seed, slot, 2, episode number), so a method's random choices
     (BRW's waits, the prior's priorities) repeat for the same seed."""
 
     def __init__(self, controller: Controller, seed: int = 0) -> None:
@@ -136,7 +136,9 @@ class ControllerPolicy(TensorDictModuleBase):
     def forward(self, td: TensorDictBase) -> TensorDictBase:
         view = view_from(td, self.controller.dt)
         for e in np.flatnonzero(view.time <= 1e-6):
-            self.controller.reset(int(e), np.random.default_rng([self.seed, e, self.episodes[e]]))
+            # stream tag 2: the env's start draws use (seed, slot, 0) and its noise (.., 1)
+            rng = np.random.default_rng([self.seed, e, 2, self.episodes[e]])
+            self.controller.reset(int(e), rng)
             self.episodes[e] += 1
         action = self.controller.act(view)
         lim = np.array([V_MAX, W_MAX])

@@ -52,9 +52,14 @@ def make_policy(cfg: PolicyConfig, env: GiveWayEnv, seed: int = 0) -> TensorDict
     if cfg.name not in CONTROLLERS:
         raise ValueError(f"policy: unknown method {cfg.name!r}; known: {list(METHODS)}")
     kwargs: dict[str, Any] = dict(cfg.params)
+    if cfg.name == "prior":  # the teacher the env was configured with
+        kwargs.setdefault("priority", env.cfg.prior_priority)
     if cfg.name == "orca":  # ORCA's obstacles are the known scene, not the map
         kwargs.setdefault("layout", env.cfg.layout)
         kwargs.setdefault("corridor_width", env.cfg.corridor_width)
         kwargs.setdefault("wall_thickness", env.cfg.wall_thickness)
-    ctrl = _controller(cfg.name)(env.num_envs, env.num_robots, env.dt, **kwargs)
+    try:
+        ctrl = _controller(cfg.name)(env.num_envs, env.num_robots, env.dt, **kwargs)
+    except TypeError as err:  # an unknown or ill-typed policy.params entry
+        raise ValueError(f"policy.params for {cfg.name}: {err}") from None
     return ControllerPolicy(ctrl, seed=seed)

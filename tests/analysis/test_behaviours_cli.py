@@ -53,3 +53,40 @@ def test_every_scenario_config_is_valid():
 def test_bad_scripts_are_refused(step, message):
     with pytest.raises(ValueError, match=message):
         check_scenario(ScenarioConfig(script=[step]), 2)
+
+
+def test_fixed_start_crossing_goals_and_scripted_window(quiet_env):
+    import numpy as np
+
+    from giveway.config import PolicyConfig
+    from giveway.evaluation.harness import run_trials
+    from giveway.evaluation.scenarios import ScriptedOverride, start_layout
+    from giveway.policies.registry import make_policy
+
+    env = quiet_env(num_envs=1, num_robots=2, gap_width=1.5, seed=0)
+    sc = ScenarioConfig(
+        separation=1.2, script=[ScriptConfig(robot="leader", start=1.0, end=2.0, action="reverse")]
+    )
+    poses, goals = start_layout(sc, env)
+    np.testing.assert_allclose(poses[:, 1], [0.6, -0.6])  # robot 0 on the left
+    assert goals[0, 1] < 0 < goals[1, 1]  # crossing
+    pol = ScriptedOverride(make_policy(PolicyConfig(name="rr"), env), sc, 1)
+    (t,) = run_trials(env, pol, 1, record=True, setup=lambda w, s: w.place(s, poses, goals))
+    traj = t.trajectory
+    np.testing.assert_allclose(traj["pose"][0, :, :2], poses[:, :2], atol=1e-5)
+    np.testing.assert_allclose(traj["goal"][0], goals, atol=1e-5)
+    window = (traj["time"] >= 1.0 - 1e-6) & (traj["time"] < 2.0 - 1e-6)
+    x_at_1s = traj["pose"][int(round(10)), :, 0]
+    leader = int(np.argmax(x_at_1s))
+    assert np.allclose(traj["action"][window, leader], [-0.5, 0.0])
+    assert not np.allclose(traj["action"][~window, leader][:5], [-0.5, 0.0])
+
+
+def test_start_that_does_not_fit_is_refused(quiet_env):
+    from giveway.evaluation.scenarios import start_layout
+
+    env = quiet_env(num_envs=1, num_robots=2, gap_width=1.5, seed=0)
+    with pytest.raises(ValueError, match="does not fit"):
+        start_layout(ScenarioConfig(separation=4.0), env)
+    with pytest.raises(ValueError, match="speed"):
+        check_scenario(ScenarioConfig(script=[ScriptConfig(start=0, end=1, speed=2.0)]), 2)

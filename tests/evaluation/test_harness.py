@@ -37,8 +37,9 @@ def test_same_seed_same_table_other_seed_other_draws():
     c = evaluate(PolicyConfig(name="rr"), QUIET, small(seed=1))
     assert a["rows"] == b["rows"]
     assert [r["trials"] for r in a["rows"]] == [6, 6]
-    ttg = lambda r: [t.ttg for t in r["trials"][1.5]]  # noqa: E731
-    assert ttg(a) != ttg(c)
+    ttg = lambda r: [[None if np.isnan(x) else x for x in t.ttg] for t in r["trials"][1.5]]  # noqa: E731
+    assert ttg(a) == ttg(b)
+    assert ttg(a) != ttg(c)  # another seed, other starts
 
 
 def test_every_method_meets_the_same_starts(quiet_env):
@@ -48,9 +49,10 @@ def test_every_method_meets_the_same_starts(quiet_env):
         from giveway.policies.registry import make_policy
 
         trials = run_trials(env, make_policy(PolicyConfig(name=name), env), 4, record=True)
-        starts[name] = [t.trajectory["pose"][0] for t in trials]
-    for a, b in zip(starts["rr"], starts["gap_follow"], strict=True):
-        np.testing.assert_allclose(a, b)
+        starts[name] = [(t.trajectory["pose"][0], t.trajectory["goal"][0]) for t in trials]
+    for (pa, ga), (pb, gb) in zip(starts["rr"], starts["gap_follow"], strict=True):
+        np.testing.assert_allclose(pa, pb)
+        np.testing.assert_allclose(ga, gb)
 
 
 def test_recorded_trajectory_is_consistent(quiet_env):
@@ -62,6 +64,10 @@ def test_recorded_trajectory_is_consistent(quiet_env):
     assert traj["time"][0] == 0.0 and np.allclose(np.diff(traj["time"]), 0.1, atol=1e-5)
     if t.success:
         assert traj["reached"][-1].all()
+    # action[t] is what was executed from frame t: the next measured v follows it
+    moving = ~traj["reached"][1:] & ~traj["contact"][1:]
+    err = np.abs(traj["action"][:-1, :, 0] - traj["velocity"][1:, :, 0])[moving]
+    assert np.median(err) < 1e-3
 
 
 def test_bad_inputs_are_refused():
@@ -191,3 +197,31 @@ def test_benchmark_writes_both_tables_and_the_summary(tmp_path):
     )
     md = (tmp_path / "tables.md").read_text()
     assert "Table I" in md and "Table II" in md and "*paper: rr*" in md
+
+
+def test_one_robot_results_are_written(tmp_path):
+    from giveway.evaluation.harness import result_json
+    from giveway.evaluation.tables import write_json
+
+    env = replace_env(num_robots=1)
+    res = evaluate(PolicyConfig(name="gap_follow"), env, small(gaps=[1.5], trials=2))
+    assert res["rows"][0]["min_separation_mean"] is None
+    write_json(tmp_path / "one.json", result_json(res, {}))  # no inf in JSON
+    assert json.loads((tmp_path / "one.json").read_text())["rows"][0]["success"] == 100.0
+
+
+def replace_env(**kw):
+    from giveway.config import replace
+
+    return replace(QUIET, **kw)
+
+
+def test_controller_randomness_is_its_own_stream(quiet_env):
+    """BRW's waits must not reuse the numbers that drew the env's starts."""
+    from giveway.policies.rules import BRW
+
+    env = quiet_env(num_envs=1, num_robots=2, gap_width=1.5, seed=4)
+    pol = ControllerPolicy(BRW(1, 2), seed=4)
+    pol(env.reset())
+    start_rng = np.random.default_rng([4, 0, 0])
+    assert pol.controller.rngs[0].random() != start_rng.random()

@@ -35,7 +35,7 @@ def test_rc_and_oc_count_trials_and_times_use_successes_only():
     assert row["trials"] == 4 and row["success"] == 25.0
     assert (row["robot_collisions"], row["obstacle_collisions"], row["timeouts"]) == (1, 2, 1)
     assert row["ttg_leader_mean"] == 10.0 and row["ttg_follower_mean"] == 12.0
-    assert row["ttg_leader_std"] == 0.0  # one successful trial
+    assert row["ttg_leader_std"] is None  # one successful trial: no sample std
     assert row["min_separation_mean"] == pytest.approx((0.5 - 0.01 + 0.5 + 0.5) / 4)
     assert cell(row) == "25 (1 RC, 2 OC, 1 TO)"
 

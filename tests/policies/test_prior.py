@@ -1,3 +1,4 @@
+import pytest
 import torch
 
 from giveway.config import EnvConfig, NoiseConfig
@@ -39,3 +40,19 @@ def test_prior_gives_way_with_two_robots_at_2m():
     assert yielded
     out = run_episodes(env, zero(env), 32)
     assert out.success >= 70.0
+
+
+def test_right_first_priority_lets_the_right_robot_go():
+    import numpy as np
+
+    from giveway.policies.prior import PriorController
+
+    for prio, expect in (("right_first", [0, 1]), ("random", None)):
+        ctrl = PriorController(1, 2, priority=prio)
+        ctrl.reset(0, np.random.default_rng(0), np.array([1.0, -1.0]))  # robot 1 on the right
+        if expect is not None:
+            assert ctrl.priority[0].tolist() == expect  # robot 1 outranks robot 0
+    with pytest.raises(ValueError, match="start positions"):
+        PriorController(1, 2, priority="right_first").reset(0, np.random.default_rng(0))
+    with pytest.raises(ValueError, match="unknown rule"):
+        PriorController(1, 2, priority="left_first")
