@@ -13,7 +13,8 @@ eval:
   gaps: [1.5, 1.0, 0.85]
   trials: 100         # per gap
   seed: 0             # trial k of slot e draws from (seed, e): all methods meet the same starts
-  num_envs: 20        # trials stepped together in one batched env
+  num_envs: 20        # trials stepped together (slots of batched envs)
+  workers: 1          # >1: slots spread over processes (TorchRL ParallelEnv), same trials
   out: null           # JSON results file (schema in the README)
   progress: true
   torch_threads: 1    # the env bounds evaluation; a second thread fights it for a core

@@ -227,7 +227,8 @@ class EvaluationConfig:
     gaps: list[float] = field(default_factory=lambda: [1.5, 1.0, 0.85])
     trials: int = 100  # per gap
     seed: int = 0  # the env's draws: every method meets the same starts and goals
-    num_envs: int = 20  # trials run this many at a time in one batched env
+    num_envs: int = 20  # trials run this many at a time (slots of batched envs)
+    workers: int = 1  # processes the slots are spread over (TorchRL ParallelEnv); 1: in-process
     out: str | None = None  # JSON results file
     progress: bool = True
     torch_threads: int = 1  # the env bounds evaluation; a second thread fights it for a core

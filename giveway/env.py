@@ -90,6 +90,7 @@ class GiveWayEnv(EnvBase):
         reward: RewardConfig | dict | Any | None = None,
         slot_params: TensorDictBase | None = None,
         device: str | torch.device = "cpu",
+        slot_offset: int = 0,
         **overrides: Any,
     ) -> None:
         cfg = structured(EnvConfig, config, "env")
@@ -126,6 +127,7 @@ class GiveWayEnv(EnvBase):
         self.prior = PriorController(n, r, self.dt, priority=cfg.prior_priority)
         self._alloc_state()
         self._make_specs()
+        self.slot_offset = slot_offset  # slot e draws as slot slot_offset + e would
         self.set_seed(seed)
 
     # --- construction --------------------------------------------------------------------
@@ -260,8 +262,10 @@ class GiveWayEnv(EnvBase):
         seed = 0 if seed is None else int(seed)
         self.seed = seed
         # separate streams per slot: episode draws never depend on how long episodes ran
-        self._episode_rng = [np.random.default_rng([seed, e, 0]) for e in range(self.num_envs)]
-        self._noise_rng = [np.random.default_rng([seed, e, 1]) for e in range(self.num_envs)]
+        # (slot_offset: an env holding slots k..k+n of a larger batch draws as those slots)
+        slots = range(self.slot_offset, self.slot_offset + self.num_envs)
+        self._episode_rng = [np.random.default_rng([seed, e, 0]) for e in slots]
+        self._noise_rng = [np.random.default_rng([seed, e, 1]) for e in slots]
 
     # --- episodes ------------------------------------------------------------------------
     def _scene_for(self, e: int) -> Scene:

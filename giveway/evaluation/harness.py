@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 import torch
 from tensordict import TensorDictBase
+from torchrl.envs import EnvBase, ParallelEnv
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 from tqdm import tqdm
 
@@ -48,7 +49,7 @@ def _clearance(pose: np.ndarray) -> np.ndarray:
 
 @torch.no_grad()
 def run_trials(
-    env: GiveWayEnv,
+    env: EnvBase,
     policy: Policy,
     trials: int,
     *,
@@ -60,12 +61,14 @@ def run_trials(
     actions. `setup(env, slot)` runs whenever a slot starts an episode (e.g. `env.place` for
     a fixed layout). With `record`, each trial keeps its trajectory: time [T], pose [T, R, 3],
     velocity [T, R, 2], action [T, R, 2] (what the policy asked for), reached [T, R], goal
-    [T, R, 2], contact [T, R] (touching an obstacle)."""
+    [T, R, 2], contact [T, R] (touching an obstacle).
+
+    `env` is a `GiveWayEnv` [n] or a TorchRL `ParallelEnv` of them [workers, n / workers]
+    (see `make_env`): slots are numbered in flattened order either way."""
     if trials < 1:
         raise ValueError(f"trials must be >= 1, got {trials}")
-    if not env.cfg.privileged_info:
-        raise ValueError("run_trials needs an env built with privileged_info=true")
-    n = env.num_envs
+    shape = env.batch_size
+    n = int(shape.numel())
     quota, seen = quotas(trials, n), np.zeros(n, dtype=np.int64)
     out: list[Trial] = []
     min_sep = np.full(n, math.inf)
@@ -86,10 +89,14 @@ def run_trials(
         return td
 
     with set_exploration_type(ExplorationType.DETERMINISTIC):
-        td = prepare(env.reset(), np.arange(n))
+        td = env.reset().reshape(-1)
+        if ("agents", "info") not in td.keys(include_nested=True):
+            raise ValueError("run_trials needs an env built with privileged_info=true")
+        td = prepare(td, np.arange(n))
         while bool((seen < quota).any()):
             td = policy(td)
-            td, nxt = env.step_and_maybe_reset(td)
+            td, nxt = env.step_and_maybe_reset(td.reshape(shape))
+            td, nxt = td.reshape(-1), nxt.reshape(-1)
             step = td["next"]
             info = step["agents", "info"]
             pose = info["pose"].numpy()
@@ -145,6 +152,31 @@ def _stack(frames: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
     return traj
 
 
+class _Slots:
+    """Picklable constructor of a worker's share of the slots, drawing as those slots."""
+
+    def __init__(self, cfg: EnvConfig, reward: RewardConfig | None, seed: int, offset: int):
+        self.cfg, self.reward, self.seed, self.offset = cfg, reward, seed, offset
+
+    def __call__(self) -> GiveWayEnv:
+        return GiveWayEnv(
+            config=self.cfg, reward=self.reward, seed=self.seed, slot_offset=self.offset
+        )
+
+
+def make_parallel(
+    cfg: EnvConfig, reward: RewardConfig | None, seed: int, workers: int
+) -> ParallelEnv:
+    """`cfg.num_envs` slots over `workers` processes (TorchRL `ParallelEnv`, batch
+    [workers, num_envs / workers]); worker w holds slots w * m ... and draws as they would in
+    one env, so the trials are the same as single-process ones."""
+    m = cfg.num_envs // workers
+    part = replace(cfg, num_envs=m)
+    return ParallelEnv(
+        workers, [_Slots(part, reward, seed, w * m) for w in range(workers)], serial_for_single=True
+    )
+
+
 def evaluate(
     policy: PolicyConfig,
     env: EnvConfig,
@@ -172,15 +204,20 @@ def evaluate(
     )
     try:
         for gap in cfg.gaps:
-            e_cfg = replace(
-                env,
-                gap_width=float(gap),
-                num_envs=min(cfg.num_envs, cfg.trials),
-                privileged_info=True,
-            )
-            world = GiveWayEnv(config=e_cfg, reward=reward, seed=cfg.seed)
+            n = min(cfg.num_envs, cfg.trials)
+            workers = max(1, min(cfg.workers, n))
+            while n % workers:  # whole slots per worker, and the same slots as in-process
+                workers -= 1
+            e_cfg = replace(env, gap_width=float(gap), num_envs=n, privileged_info=True)
+            template = GiveWayEnv(config=e_cfg, reward=reward, seed=cfg.seed)
+            if workers == 1:
+                world: EnvBase = template
+            else:  # the policy is built for all n slots; the slots step in worker processes
+                world = make_parallel(e_cfg, reward, cfg.seed, workers)
             try:
-                pol = make_policy(policy, world, seed=cfg.seed)
+                pol = make_policy(policy, template, seed=cfg.seed)
+                if workers > 1:
+                    template.close()
                 bar.set_postfix(gap=gap)
                 t0 = time.perf_counter()
                 trials = run_trials(
@@ -188,7 +225,7 @@ def evaluate(
                 )
                 seconds += time.perf_counter() - t0
             finally:
-                world.close()
+                world.close(raise_if_closed=False)
             rows.append(summarise(gap, trials))
             per_gap[float(gap)] = trials
     finally:

@@ -225,3 +225,15 @@ def test_controller_randomness_is_its_own_stream(quiet_env):
     pol(env.reset())
     start_rng = np.random.default_rng([4, 0, 0])
     assert pol.controller.rngs[0].random() != start_rng.random()
+
+
+def test_parallel_workers_give_the_same_trials():
+    """eval.workers=2 spreads the slots over a TorchRL ParallelEnv; each worker draws as its
+    slots would in one env, so the table and every trial's start are the same."""
+    kw = dict(gaps=[1.5], num_envs=4, trials=6)
+    one = evaluate(PolicyConfig(name="rr"), QUIET, small(workers=1, **kw), record=True)
+    two = evaluate(PolicyConfig(name="rr"), QUIET, small(workers=2, **kw), record=True)
+    assert one["rows"] == two["rows"]
+    for a, b in zip(one["trials"][1.5], two["trials"][1.5], strict=True):
+        assert (a.slot, a.index) == (b.slot, b.index)
+        np.testing.assert_allclose(a.trajectory["pose"], b.trajectory["pose"])
