@@ -48,7 +48,10 @@ def one(cfg: BehavioursConfig, policy: PolicyConfig, sc: ScenarioConfig, out: Pa
     (trial,), scene = run_scenario(policy, cfg.env, sc, seed=cfg.seed)
     found = detect(trial.trajectory, gap_offset=cfg.env.gap_offset)
     stem = f"{policy.name}_{sc.name}"
-    title = f"{policy.name}, scenario {sc.name}: {sc.description}"
+    who = policy.name
+    if policy.name == "mappo" and policy.checkpoint:  # which actor: a shipped one or a probe
+        who += f" ({Path(policy.checkpoint).stem})"
+    title = f"{who}, scenario {sc.name}: {sc.description}"
     plot_episode(trial.trajectory, scene, found, title=title, path=out / f"{stem}.png")
     if cfg.gif:
         animate_episode(trial.trajectory, scene, out / f"{stem}.gif", behaviours=found)
