@@ -185,8 +185,8 @@ def evaluate(
     *,
     record: bool = False,
 ) -> dict[str, Any]:
-    """Every gap of `cfg.gaps`: {"method", "config", "rows", "trials_per_minute",
-    "trials" (per gap, the Trial objects)}."""
+    """Every gap of `cfg.gaps`: {"method", "rows", "trials_per_minute" (stepping time
+    only: env and policy construction excluded), "trials" (per gap, the Trial objects)}."""
     if not cfg.gaps:
         raise ValueError("eval.gaps is empty: give at least one gap width")
     if cfg.trials < 1:
@@ -215,9 +215,11 @@ def evaluate(
             else:  # the policy is built for all n slots; the slots step in worker processes
                 world = make_parallel(e_cfg, reward, cfg.seed, workers)
             try:
-                pol = make_policy(policy, template, seed=cfg.seed)
-                if workers > 1:
-                    template.close()
+                try:
+                    pol = make_policy(policy, template, seed=cfg.seed)
+                finally:
+                    if workers > 1:  # the template only served to build the policy
+                        template.close()
                 bar.set_postfix(gap=gap)
                 t0 = time.perf_counter()
                 trials = run_trials(
