@@ -30,8 +30,12 @@ bench: $(STAMP)
 benchmark: $(STAMP)  # every method through the one evaluation: results/table{1,2}.json, tables.md
 	$(BIN)/python experiments/benchmark.py
 
-gallery: $(STAMP)  # the behaviour scenarios for the scripted methods: results/behaviours/
+gallery: $(STAMP)  # the behaviour scenarios and frequencies: results/behaviours/ (+ mappo once shipped)
 	for p in prior brw rr; do $(BIN)/python experiments/behaviours.py policy=$$p scenario=all; done
+	if [ -f checkpoints/giveway_mappo.pt ]; then \
+	  $(BIN)/python experiments/behaviours.py policy=mappo scenario=all && \
+	  $(BIN)/python experiments/behaviours.py stats.enabled=true "stats.policies=[mappo,prior,brw,rr]"; \
+	else $(BIN)/python experiments/behaviours.py stats.enabled=true "stats.policies=[prior,brw,rr]"; fi
 
 demo: $(STAMP)  # the shipped policy on the three gaps, and one episode drawn (no training)
 	$(BIN)/python experiments/evaluate.py policy=mappo eval.trials=20
