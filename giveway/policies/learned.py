@@ -18,23 +18,19 @@ from giveway.config import ModelConfig, structured
 from giveway.env import MAP_SIZE, STATE_DIM, GiveWayEnv
 from giveway.policies.models import make_actor
 from giveway.training.checkpoint import FORMAT as TRAIN_FORMAT
-from giveway.training.checkpoint import CheckpointError
+from giveway.training.checkpoint import CheckpointError, load_checkpoint
 
 POLICY_FORMAT = "giveway-policy-1"
 OBSERVATION = {"state": [STATE_DIM], "occupancy": [MAP_SIZE, MAP_SIZE]}
 
 
 def _read(path: str | Path) -> dict[str, Any]:
-    path = Path(path)
-    if not path.is_file():
-        raise CheckpointError(f"policy checkpoint {path} not found")
-    try:
-        state = torch.load(path, map_location="cpu", weights_only=False)
-    except Exception as err:  # noqa: BLE001 - any unreadable file gets the same one line
-        raise CheckpointError(f"policy checkpoint {path} is unreadable: {err}") from None
-    if not isinstance(state, dict) or state.get("format") not in (POLICY_FORMAT, TRAIN_FORMAT):
-        raise CheckpointError(f"{path} is neither a giveway policy nor a training checkpoint")
-    return state
+    return load_checkpoint(
+        path,
+        formats=(POLICY_FORMAT, TRAIN_FORMAT),
+        kind="policy checkpoint",
+        what="neither a giveway policy nor a training checkpoint",
+    )
 
 
 def export_policy(checkpoint: str | Path, out: str | Path, **meta: Any) -> Path:

@@ -24,14 +24,21 @@ def save_checkpoint(path: str | Path, state: dict[str, Any]) -> None:
     os.replace(tmp, path)
 
 
-def load_checkpoint(path: str | Path) -> dict[str, Any]:
+def load_checkpoint(
+    path: str | Path,
+    formats: tuple[str, ...] = (FORMAT,),
+    kind: str = "checkpoint",
+    what: str = "a giveway training checkpoint",
+) -> dict[str, Any]:
+    """Read a file saved by `save_checkpoint` (or another of `formats`); every failure is
+    one `CheckpointError` line naming the file."""
     path = Path(path)
     if not path.is_file():
-        raise CheckpointError(f"checkpoint {path} not found")
+        raise CheckpointError(f"{kind} {path} not found")
     try:
         state = torch.load(path, map_location="cpu", weights_only=False)
     except Exception as err:  # noqa: BLE001 - any unreadable file gets the same one line
-        raise CheckpointError(f"checkpoint {path} is unreadable: {err}") from None
-    if not isinstance(state, dict) or state.get("format") != FORMAT:
-        raise CheckpointError(f"{path} is not a giveway training checkpoint")
+        raise CheckpointError(f"{kind} {path} is unreadable: {err}") from None
+    if not isinstance(state, dict) or state.get("format") not in formats:
+        raise CheckpointError(f"{path} is not {what}")
     return state
