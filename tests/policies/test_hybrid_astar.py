@@ -1,7 +1,6 @@
 import numpy as np
 
-from giveway.config import NoiseConfig
-from giveway.env import GiveWayEnv
+from giveway.evaluation.harness import run_trials
 from giveway.policies.base import ControllerPolicy, RobotView, footprint_points
 from giveway.policies.hybrid_astar import HybridAStar, HybridAStarPlanner, cell_of
 
@@ -79,17 +78,7 @@ def test_controller_drives_keeps_a_valid_plan_and_stops_when_blocked():
     assert np.all(ctrl.act(view_of(occ, reached=True)) == 0.0)
 
 
-def test_single_robot_drives_through_a_15_gap_to_its_goal():
-    env = GiveWayEnv(
-        num_envs=1, num_robots=1, gap_width=1.5, seed=0, noise=NoiseConfig(name="none", dropout=0.0)
-    )
-    policy = ControllerPolicy(HybridAStar(1, 1), seed=0)
-    td = env.reset()
-    for _ in range(400):
-        td = policy(td)
-        td, nxt = env.step_and_maybe_reset(td)
-        if bool(td["next", "done"].any()):
-            break
-        td = nxt
-    assert bool(td["next", "info", "success"].all())
-    env.close()
+def test_single_robot_drives_through_a_15_gap_to_its_goal(quiet_env):
+    env = quiet_env(num_envs=1, num_robots=1, gap_width=1.5, seed=0)
+    (trial,) = run_trials(env, ControllerPolicy(HybridAStar(1, 1), seed=0), 1)
+    assert trial.success

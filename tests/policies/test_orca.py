@@ -3,6 +3,7 @@ import pytest
 
 from giveway.config import NoiseConfig
 from giveway.env import GiveWayEnv
+from giveway.evaluation.harness import run_trials
 from giveway.policies.base import SENSE_RANGE, V_MAX, W_MAX, ControllerPolicy, RobotView
 from giveway.policies.orca import ORCA
 
@@ -35,16 +36,11 @@ def run_one(seed: int, layout: str) -> bool:
         noise=NoiseConfig(name="none", dropout=0.0),
     )
     policy = ControllerPolicy(ORCA(1, 1, layout=layout, corridor_width=width), seed=seed)
-    td = env.reset()
-    for _ in range(400):
-        td = policy(td)
-        td, nxt = env.step_and_maybe_reset(td)
-        if bool(td["next", "done"].any()):
-            break
-        td = nxt
-    ok = bool(td["next", "info", "success"].all())
-    env.close()
-    return ok
+    try:
+        (trial,) = run_trials(env, policy, 1)
+    finally:
+        env.close()
+    return trial.success
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
