@@ -56,15 +56,16 @@ def run_trials(
     record: bool = False,
     on_trial: Callable[[Trial], None] | None = None,
     setup: Callable[[GiveWayEnv, int], None] | None = None,
+    deterministic: bool = True,
 ) -> list[Trial]:
     """`trials` finished episodes of `policy` on `env` (privileged info on), deterministic
-    actions. `setup(env, slot)` runs whenever a slot starts an episode (e.g. `env.place` for
-    a fixed layout). With `record`, each trial keeps its trajectory: time [T], pose [T, R, 3],
-    velocity [T, R, 2], action [T, R, 2] (what the policy asked for), reached [T, R], goal
-    [T, R, 2], contact [T, R] (touching an obstacle).
+    actions unless `deterministic=False`. `setup(env, slot)` runs whenever a slot starts an
+    episode (e.g. `env.place` for a fixed layout). With `record`, each trial keeps its
+    trajectory: time [T], pose [T, R, 3], velocity [T, R, 2], action [T, R, 2] (what the
+    policy asked for), reached [T, R], goal [T, R, 2], contact [T, R] (touching an obstacle).
 
     `env` is a `GiveWayEnv` [n] or a TorchRL `ParallelEnv` of them [workers, n / workers]
-    (see `make_env`): slots are numbered in flattened order either way."""
+    (see `make_parallel`): slots are numbered in flattened order either way."""
     if trials < 1:
         raise ValueError(f"trials must be >= 1, got {trials}")
     shape = env.batch_size
@@ -88,7 +89,8 @@ def run_trials(
         start(td, slots)
         return td
 
-    with set_exploration_type(ExplorationType.DETERMINISTIC):
+    kind = ExplorationType.DETERMINISTIC if deterministic else ExplorationType.RANDOM
+    with set_exploration_type(kind):
         td = env.reset().reshape(-1)
         if ("agents", "info") not in td.keys(include_nested=True):
             raise ValueError("run_trials needs an env built with privileged_info=true")

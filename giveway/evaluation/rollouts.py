@@ -1,14 +1,15 @@
-"""Run a policy for a number of finished episodes on a batched env and count outcomes."""
+"""Outcome counts of a policy over a number of finished episodes: the periodic evaluation
+during training (a thin view of `harness.run_trials`)."""
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
 
-import torch
 from tensordict import TensorDictBase
 from torchrl.envs import EnvBase
-from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+from giveway.evaluation.harness import run_trials
 
 
 @dataclass
@@ -23,43 +24,26 @@ class Outcomes:
         return {f"{prefix}{k}": float(v) for k, v in self.__dict__.items()}
 
 
-@torch.no_grad()
 def run_episodes(
     env: EnvBase,
     policy: Callable[[TensorDictBase], TensorDictBase],
     episodes: int,
     deterministic: bool = True,
 ) -> Outcomes:
-    """Step `env` with `policy` until each of its slots has finished its share of `episodes`
-    (ceil(episodes / num_envs) each; finished slots reset and go on).
-
-    Counting each slot's first episodes, rather than the first episodes to end anywhere, keeps
-    short outcomes (collisions) from crowding out long ones, and makes every method meet the
-    same per-slot start draws."""
+    """Outcome counts of `policy` over each of `env`'s slots' first ceil(episodes /
+    num_envs) episodes (finished slots reset and go on): `run_trials` with equal per-slot
+    quotas. Counting each slot's first episodes, rather than the first episodes to end
+    anywhere, keeps short outcomes (collisions) from crowding out long ones, and makes every
+    method meet the same per-slot start draws."""
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
-    kind = ExplorationType.DETERMINISTIC if deterministic else ExplorationType.RANDOM
     slots = int(env.batch_size.numel()) if env.batch_size else 1
-    quota = -(-episodes // slots)
-    seen = torch.zeros(slots, dtype=torch.long)
-    counts = {"success": 0, "rc": 0, "oc": 0, "timeout": 0}
-    with set_exploration_type(kind):
-        td = env.reset()
-        while bool((seen < quota).any()):
-            td, nxt = env.step_and_maybe_reset(policy(td))
-            done = td["next", "done"].reshape(-1) & (seen < quota)
-            if done.any():
-                info = td["next", "info"]
-                for name, key in (
-                    ("success", "success"),
-                    ("rc", "robot_collision"),
-                    ("oc", "obstacle_contact"),
-                ):
-                    counts[name] += int(info[key].reshape(-1)[done].sum())
-                counts["timeout"] += int(td["next", "truncated"].reshape(-1)[done].sum())
-                seen += done.long()
-            td = nxt
-    total = int(seen.sum())
+    trials = run_trials(env, policy, -(-episodes // slots) * slots, deterministic=deterministic)
+    total = len(trials)
     return Outcomes(
-        total, 100.0 * counts["success"] / total, counts["rc"], counts["oc"], counts["timeout"]
+        total,
+        100.0 * sum(t.success for t in trials) / total,
+        sum(t.robot_collision for t in trials),
+        sum(t.obstacle_contact for t in trials),
+        sum(t.timeout for t in trials),
     )

@@ -236,7 +236,7 @@ def train(config: Any, hooks: Sequence[Hook] = ()) -> Path:
             cfg.env,
             num_envs=cfg.eval.num_envs,
             gap_width=cfg.eval.gap_width,
-            privileged_info=False,
+            privileged_info=True,  # the outcome counting reads it; the actor never does
             noise=NoiseConfig(name="none", dropout=0.0),
         ),
         reward=cfg.reward,
