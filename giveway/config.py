@@ -40,6 +40,9 @@ class EnvConfig:
     wall_thickness: float = 0.3
     gap_width: float = 0.85
     gap_offset: float = 0.0
+    # training robustness: each episode moves the gap centre by uniform +-spread around
+    # gap_offset (clamped so the opening stays inside the corridor); 0 keeps it fixed
+    gap_offset_spread: float = 0.0
     start_distance: float = 4.0
     start_separation: list[float] = field(default_factory=lambda: [1.0, 3.0])
     heading_noise: float = 0.0

@@ -167,6 +167,8 @@ class GiveWayEnv(EnvBase):
             )
         if n.latency_steps < 0:
             raise ValueError(f"env.noise.latency_steps must be >= 0, got {n.latency_steps}")
+        if not np.isfinite(cfg.gap_offset_spread) or cfg.gap_offset_spread < 0:
+            raise ValueError(f"env.gap_offset_spread must be >= 0, got {cfg.gap_offset_spread}")
         if len(cfg.start_separation) != 2:
             raise ValueError("env.start_separation must be [low, high]")
         separation_bounds(
@@ -268,14 +270,22 @@ class GiveWayEnv(EnvBase):
         self._noise_rng = [np.random.default_rng([seed, e, 1]) for e in slots]
 
     # --- episodes ------------------------------------------------------------------------
-    def _scene_for(self, e: int) -> Scene:
+    def _scene_for(self, e: int, rng: np.random.Generator | None = None) -> Scene:
+        """Slot e's scene; with `env.gap_offset_spread` and an `rng`, the gap centre is drawn
+        around the slot's offset, clamped to leave 0.05 m of wall at each side."""
         p = self.slot_params
         cfg = self.cfg
+        width, offset = float(p["gap_width"][e]), float(p["gap_offset"][e])
+        if cfg.gap_offset_spread > 0 and rng is not None:
+            reach = max(cfg.corridor_width / 2 - width / 2 - 0.05, 0.0)
+            offset = float(
+                np.clip(offset + rng.uniform(-1, 1) * cfg.gap_offset_spread, -reach, reach)
+            )
         return Scene(
             cfg.layout,
             cfg.corridor_width,
-            float(p["gap_width"][e]),
-            float(p["gap_offset"][e]),
+            width,
+            offset,
             cfg.wall_thickness,
             self.x_min,
             self.x_max,
@@ -283,13 +293,13 @@ class GiveWayEnv(EnvBase):
 
     def _reset_world(self, e: int) -> None:
         cfg = self.cfg
-        scene = self._scene_for(e)
+        rng = self._episode_rng[e]
+        scene = self._scene_for(e, rng)
         if scene != self.scenes[e]:
             self.world.set_scene(e, scene)
             self.mapper.draw_scene(e, scene, road_outer=8.0)
             self.scenes[e] = scene
             self.gap[e] = (scene.gap_width, scene.gap_offset)
-        rng = self._episode_rng[e]
         poses, goals = draw_episode(
             rng,
             num_robots=self.num_robots,

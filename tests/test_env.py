@@ -174,6 +174,7 @@ def test_goal_in_the_robot_frame(quiet_env):
         ({"layout": "maze"}, "env.layout"),
         ({"start_separation": [3.9, 4.0]}, "env.start_separation"),
         ({"layout": "road", "start_separation": [2.5, 3.0]}, "env.start_separation"),
+        ({"gap_offset_spread": -0.1}, "env.gap_offset_spread"),
     ],
 )
 def test_bad_config_names_the_field(kw, field):
@@ -226,6 +227,24 @@ def test_gap_changes_per_slot_between_episodes():
     with pytest.raises(KeyError, match="unknown slot parameter"):
         env.set_slot_params(gap=1.0)
     env.close()
+
+
+def test_gap_offset_spread_moves_the_gap_per_episode_within_the_corridor():
+    def offsets(spread, seed=0):
+        env = GiveWayEnv(
+            num_envs=4, num_robots=2, gap_width=1.0, gap_offset_spread=spread, seed=seed
+        )
+        out = [env.reset()["info", "gap_offset"].squeeze(-1).tolist() for _ in range(3)]
+        lo, hi = env.scenes[0].gap_edges
+        assert -2.25 < lo and hi < 2.25
+        env.close()
+        return np.array(out)
+
+    fixed, spread = offsets(0.0), offsets(1.5)
+    assert (fixed == 0.0).all()
+    assert len(np.unique(spread.round(4))) == spread.size  # a new centre each episode
+    assert np.abs(spread).max() <= 2.25 - 0.5 - 0.05 + 1e-6  # clamped inside the corridor
+    np.testing.assert_array_equal(spread, offsets(1.5))  # the same seed, the same gaps
 
 
 def _make_env(params):

@@ -12,6 +12,7 @@ road_width: 3.0
 wall_thickness: 0.3
 gap_width: 0.85
 gap_offset: 0.0
+gap_offset_spread: 0.0   # per episode: the gap centre moves by uniform +-this (training robustness)
 start_distance: 4.0
 start_separation: [1.0, 3.0]
 heading_noise: 0.0
