@@ -22,7 +22,7 @@ from giveway.training.loop import train  # noqa: E402
 @hydra.main(version_base="1.3", config_path="../conf", config_name="config")
 def main(cfg: DictConfig) -> None:
     try:
-        run_dir = train(cfg)
+        run_dir = train(cfg, command=" ".join(["python", *sys.argv]))
     except (ValueError, KeyError, FileNotFoundError) as err:
         print(f"error: {str(err).splitlines()[0]}", file=sys.stderr)
         sys.exit(2)

@@ -6,7 +6,12 @@ compute GAE, run PPO epochs over minibatches, log, evaluate, checkpoint.
 
 from __future__ import annotations
 
+import datetime
+import json
+import os
+import platform
 import random
+import subprocess
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -176,11 +181,36 @@ def _batch_metrics(batch: Any, curriculum: Curriculum) -> dict[str, float]:
     return out
 
 
-def train(config: Any, hooks: Sequence[Hook] = ()) -> Path:
+def provenance(command: str | None = None) -> dict[str, Any]:
+    """What produced a run: the command line, the git commit (with a `-dirty` mark when the
+    working tree had changes), the machine and the start time."""
+
+    def git(*args: str) -> str:
+        try:
+            out = subprocess.run(
+                ["git", *args], capture_output=True, text=True, timeout=10, check=True
+            )
+        except (OSError, subprocess.SubprocessError):
+            return ""
+        return out.stdout.strip()
+
+    commit = git("rev-parse", "HEAD")
+    if commit and git("status", "--porcelain", "--untracked-files=no"):
+        commit += "-dirty"
+    return {
+        "command": command,
+        "commit": commit or None,
+        "machine": f"{platform.system()} {platform.machine()}, {os.cpu_count()} CPUs",
+        "started": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+    }
+
+
+def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -> Path:
     """Train from a (Hydra or dataclass) config; returns the run directory.
 
     `hooks` are called after the curriculum (itself a hook) at every batch, evaluation and at
-    the end; their `log()` scalars are logged and their state is checkpointed."""
+    the end; their `log()` scalars are logged and their state is checkpointed. `command` (the
+    command line) is kept with the commit in `run.json` and in every checkpoint."""
     cfg = structured(TrainConfig, config, "config")
     check(cfg)
     cfg.env = replace(  # the prior runs inside the env; the critic may read its weight
@@ -245,6 +275,9 @@ def train(config: Any, hooks: Sequence[Hook] = ()) -> Path:
     )
     logger = _make_logger(cfg, run_dir)
     (run_dir / "config.yaml").write_text(OmegaConf.to_yaml(OmegaConf.structured(cfg)))
+    runs = resume.get("provenance", []) if resume is not None else []
+    runs = [*runs, provenance(command)]  # one entry per start: the first run, then resumes
+    (run_dir / "run.json").write_text(json.dumps(runs, indent=1) + "\n")
 
     def checkpoint() -> None:
         save_checkpoint(
@@ -258,6 +291,7 @@ def train(config: Any, hooks: Sequence[Hook] = ()) -> Path:
                 "counters": counters,
                 "rng": _rng_state([local_env.base_env]),
                 "config": OmegaConf.to_container(OmegaConf.structured(cfg)),
+                "provenance": runs,
             },
         )
 

@@ -1,4 +1,5 @@
 import csv
+import json
 import os
 import signal
 import subprocess
@@ -9,6 +10,8 @@ import pytest
 import torch
 from hydra import compose, initialize_config_dir
 
+from giveway.env import GiveWayEnv
+from giveway.policies.learned import load_policy
 from giveway.training.checkpoint import CheckpointError, load_checkpoint
 from giveway.training.loop import train
 
@@ -286,3 +289,50 @@ def test_critic_can_read_the_bootstrap_weight(tmp_path):
     b = learner.critic(td)["agents", "state_value"]
     assert not torch.allclose(a, b)  # the weight reaches the value
     env.close()
+
+
+def test_a_run_records_its_command_and_ships_as_policy_csv_and_record(tmp_path):
+    run = tmp_path / "run"
+    train(cfg(run), command="python experiments/train.py tiny")
+    prov = json.loads((run / "run.json").read_text())
+    assert prov[0]["command"] == "python experiments/train.py tiny"
+    assert prov[0]["commit"] is None or len(prov[0]["commit"]) >= 40
+
+    out = tmp_path / "ship"
+    done = subprocess.run(
+        [
+            sys.executable,
+            os.path.join(ROOT, "experiments", "ship.py"),
+            str(run),
+            "--policy",
+            str(out / "p.pt"),
+            "--results",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=120,
+    )
+    assert done.returncode == 0, done.stderr
+    record = json.loads((out / "bootstrap_gap.json").read_text())
+    assert record["frames"] == 256 and record["target_reached"] is False
+    assert record["provenance"][0]["command"] == "python experiments/train.py tiny"
+    header = (out / "bootstrap_gap.csv").read_text().splitlines()[0]
+    assert header.startswith("frames,") and "curriculum/k_mean" in header
+    env = GiveWayEnv(num_envs=2, num_robots=2)
+    actor = load_policy(out / "p.pt", env)  # the shipped file is what policy=mappo reads
+    assert actor(env.reset())["agents", "action"].shape == (2, 2, 2)
+    env.close()
+
+
+def test_shipping_a_run_without_checkpoint_is_one_error_line(tmp_path):
+    done = subprocess.run(
+        [sys.executable, os.path.join(ROOT, "experiments", "ship.py"), str(tmp_path)],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=120,
+    )
+    last = done.stderr.strip().splitlines()[-1]  # (pybullet prints its build line first)
+    assert done.returncode == 2 and last.startswith("error:") and "not found" in last

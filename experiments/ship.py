@@ -1,0 +1,75 @@
+"""Ship a finished training run: the actor as `checkpoints/giveway_mappo.pt` (what
+`policy=mappo` loads by default), the run's trimmed training CSV and a JSON record of what
+produced it (command, commit, machine, frames, wall-clock, target reached or not) under
+`results/training/`.
+
+    python experiments/ship.py runs/bootstrap_gap/seed0            # -> the default paths
+    python experiments/ship.py RUN --policy out/p.pt --results out/ --name bootstrap_gap
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+from typing import Any
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+import numpy as np  # noqa: E402
+
+from giveway.analysis.runs import export_run, load_run  # noqa: E402
+from giveway.policies.learned import export_policy  # noqa: E402
+from giveway.training.checkpoint import CheckpointError, load_checkpoint  # noqa: E402
+
+
+def record(run_dir: Path) -> dict[str, Any]:
+    """The facts of a run, from its checkpoint (counters, curriculum state, provenance)."""
+    state = load_checkpoint(run_dir / "checkpoint.pt")
+    c = state["counters"]
+    target = c.get("target_frames")
+    table = load_run(run_dir)
+    last = {
+        key: float(col[np.isfinite(col)][-1])
+        for key in ("curriculum/k_mean", "curriculum/gap_mean", "eval/success")
+        if (col := table.get(key)) is not None and np.isfinite(col).any()
+    }
+    return {
+        "run_dir": str(run_dir),
+        "provenance": state.get("provenance", []),
+        "frames": int(c["frames"]),
+        "batches": int(c["batches"]),
+        "minutes": round(float(c["seconds"]) / 60, 2),
+        "target_reached": target is not None,
+        "target_frames": target,
+        "last_logged": last,
+        "config": state["config"],
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("run_dir", type=Path)
+    ap.add_argument("--policy", type=Path, default=Path("checkpoints/giveway_mappo.pt"))
+    ap.add_argument("--results", type=Path, default=Path("results/training"))
+    ap.add_argument("--name", default=None, help="file stem (default: the curriculum name)")
+    args = ap.parse_args(argv)
+    try:
+        info = record(args.run_dir)
+    except CheckpointError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    name = args.name or info["config"]["curriculum"]["name"]
+    meta = {k: info[k] for k in ("provenance", "frames", "minutes", "target_frames")}
+    export_policy(args.run_dir / "checkpoint.pt", args.policy, **meta)
+    args.results.mkdir(parents=True, exist_ok=True)
+    export_run(args.run_dir, args.results / f"{name}.csv")
+    info["policy_file"] = str(args.policy)
+    (args.results / f"{name}.json").write_text(json.dumps(info, indent=1, default=str) + "\n")
+    print(f"policy: {args.policy}  results: {args.results}/{name}.{{csv,json}}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
