@@ -19,6 +19,10 @@ checkpoint_every: 10    # batches
 progress: true
 max_minutes: null       # stop (with a checkpoint) after this much wall-clock time
 
+env:                    # training's own values (evaluation composes env without these)
+  num_envs: 64          # more slots: more PPO updates per curriculum step
+  prior_priority: right_first  # the prior's yielder as a rule the robots can see (README)
+
 reward:
   delay: 1.0            # per second while a robot is still driving
   collision_scale: 0.3  # extra delay fraction on each step touching an obstacle

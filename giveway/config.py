@@ -3,6 +3,9 @@
 Field names are the ones of `../shared/SPEC.md` (`env.gap_width`, `env.noise.dropout`,
 `reward.delay`, ...). `structured()` checks a Hydra/OmegaConf node against a schema, so a
 misspelt or ill-typed field fails at start-up with the field's name.
+
+The dataclass defaults are the SPEC's values (what `GiveWayEnv()` or `TrainConfig()` get in
+Python); the tuned training defaults live in `conf/` (README, "Choices").
 """
 
 from __future__ import annotations

@@ -2,11 +2,11 @@ frames_per_batch: 4096   # env-steps a batch (each has num_robots robot-steps)
 total_frames: 3000000    # env-steps
 epochs: 2
 minibatch_size: 2048     # robot-steps a gradient step
-lr: 3.0e-4
+lr: 1.0e-4
 gamma: 0.99
 lmbda: 0.95
 clip_epsilon: 0.2
-entropy_coeff: 0.001
+entropy_coeff: 0.005
 critic_coeff: 1.0
 max_grad_norm: 1.0
 target_kl: 0.05          # stop a batch's update once a minibatch's approximate KL exceeds this (null: off)

@@ -1,7 +1,8 @@
 # The paper's method: MA_bootstrap at 2.0 m, then the gap curriculum 2.0 -> 0.85 m.
 name: bootstrap_gap
-scope: per_env          # per_env | global
-advance: consecutive    # consecutive (C reaches streak) | window (rate over the last window)
+scope: global           # per_env (the SPEC's default) | global: one k and gap for all slots
+advance: window         # window (rate over the last window) | consecutive (the paper: C reaches streak)
+# global + window measured ahead of per_env + consecutive: README "Training status"
 streak: 5
 window: 100
 window_rate: 0.8

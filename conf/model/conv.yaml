@@ -4,4 +4,4 @@ defaults:
   - _self_
 encoder: conv
 distribution: tanh_normal    # tanh_normal | normal (a Gaussian in action units, clipped by the env)
-critic_prior_weight: false  # the critic also reads the slot's bootstrap weight k/k0
+critic_prior_weight: true  # the critic also reads the slot's bootstrap weight k/k0

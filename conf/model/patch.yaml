@@ -5,4 +5,4 @@ hidden: [256, 256]
 init_scale: 0.3
 tanh_loc: true           # bound the TanhNormal's pre-squash mean
 distribution: tanh_normal    # tanh_normal | normal (a Gaussian in action units, clipped by the env)
-critic_prior_weight: false  # the critic also reads the slot's bootstrap weight k/k0
+critic_prior_weight: true  # the critic also reads the slot's bootstrap weight k/k0

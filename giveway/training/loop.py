@@ -243,6 +243,11 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
             raise CheckpointError(
                 f"checkpoint {cfg.resume} does not fit this config: {str(err).splitlines()[0]}"
             ) from None
+        # the step sizes are the config's, not the checkpoint's: a long run may be continued
+        # with a smaller learning rate or entropy weight (`resume=... algo.lr=5e-5`)
+        for group in learner.optimizer.param_groups:
+            group["lr"] = cfg.algo.lr
+        learner.loss.entropy_coeff = cfg.algo.entropy_coeff
         counters.update(resume["counters"])
         _set_rng_state(resume["rng"], [local_env.base_env])
 

@@ -66,18 +66,30 @@ def test_each_curriculum_runs_end_to_end_and_writes_csv(tmp_path, name):
     assert returns and all(-6.0 * 1.3 - 1e-3 <= r <= -6.0 + 1e-3 for r in returns)  # SPEC units
 
 
+# the paper's rule per slot, with a streak of one: the curriculum moves on every success
+EVERY_SUCCESS = [
+    "curriculum.scope=per_env",
+    "curriculum.advance=consecutive",
+    "curriculum.streak=1",
+]
+
+
 def test_resume_continues_counters_and_curriculum(tmp_path):
-    c = cfg(tmp_path, "curriculum.streak=1")  # the curriculum moves on every success
-    train(c)
+    train(cfg(tmp_path, *EVERY_SUCCESS, "algo.lr=1e-4"))
     first = load_checkpoint(tmp_path / "checkpoint.pt")
     c2 = cfg(
         tmp_path,
-        "curriculum.streak=1",
+        *EVERY_SUCCESS,
         f"resume={tmp_path / 'checkpoint.pt'}",
         "algo.total_frames=512",
+        "algo.lr=5e-5",  # a resumed run takes its step sizes from its config
+        "algo.entropy_coeff=0.002",
     )
     train(c2)
     second = load_checkpoint(tmp_path / "checkpoint.pt")
+    assert [g["lr"] for g in first["optimizer"]["param_groups"]] == [1e-4]
+    assert [g["lr"] for g in second["optimizer"]["param_groups"]] == [5e-5]
+    assert float(second["loss"]["entropy_coeff"]) == pytest.approx(0.002)
     assert first["counters"]["frames"] == 256 and second["counters"]["frames"] == 512
     assert second["counters"]["batches"] == 8
     k1, k2 = first["curriculum"]["bootstrap"]["k"], second["curriculum"]["bootstrap"]["k"]
@@ -217,9 +229,7 @@ def test_multirun_sweep_through_the_local_launcher(tmp_path):
 
 
 def test_multi_process_collector_feeds_every_workers_slots(tmp_path):
-    run_dir = train(
-        cfg(tmp_path, "algo.collector=multi_sync", "algo.workers=2", "curriculum.streak=1")
-    )
+    run_dir = train(cfg(tmp_path, "algo.collector=multi_sync", "algo.workers=2", *EVERY_SUCCESS))
     state = load_checkpoint(run_dir / "checkpoint.pt")
     assert state["counters"]["frames"] == 256 and state["curriculum"]["units"] == 8
     assert [s for s, _ in scalars(run_dir, "frames")] == [128, 256]
