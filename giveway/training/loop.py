@@ -182,13 +182,19 @@ def _batch_metrics(batch: Any, curriculum: Curriculum) -> dict[str, float]:
 
 
 def provenance(command: str | None = None) -> dict[str, Any]:
-    """What produced a run: the command line, the git commit (with a `-dirty` mark when the
-    working tree had changes), the machine and the start time."""
+    """What produced a run: the command line, the git commit of this code (with a `-dirty`
+    mark when its working tree had changes; None outside a git checkout), the machine and the
+    start time."""
 
     def git(*args: str) -> str:
         try:
             out = subprocess.run(
-                ["git", *args], capture_output=True, text=True, timeout=10, check=True
+                ["git", *args],
+                capture_output=True,
+                text=True,
+                timeout=10,
+                check=True,
+                cwd=Path(__file__).resolve().parent,  # the code's repository, not the caller's
             )
         except (OSError, subprocess.SubprocessError):
             return ""
