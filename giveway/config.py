@@ -138,6 +138,12 @@ class AlgoConfig:
     critic_coeff: float = 1.0
     max_grad_norm: float = 1.0
     target_kl: float | None = 0.05  # stop a batch's update once a minibatch's KL exceeds it
+    # constant | kl_adaptive: after each minibatch, lr / 1.5 when its KL > 2 x desired_kl,
+    # x 1.5 when < desired_kl / 2, within [lr_min, lr_max] (the rsl_rl / legged_gym schedule)
+    lr_schedule: str = "constant"
+    desired_kl: float = 0.01
+    lr_min: float = 1e-5
+    lr_max: float = 1e-3
     reward_scale: float = 0.001  # rewards x this for the optimiser (logs stay in SPEC units)
     value_norm: bool = False  # RunningValueNorm inside MAPPOLoss
     collector: str = "single"  # single | multi_sync (worker processes)

@@ -9,6 +9,10 @@ clip_epsilon: 0.2
 entropy_coeff: 0.005
 critic_coeff: 1.0
 max_grad_norm: 1.0
+lr_schedule: constant    # constant | kl_adaptive (lr follows the minibatch KL towards desired_kl)
+desired_kl: 0.01
+lr_min: 1.0e-5
+lr_max: 1.0e-3
 target_kl: 0.05          # stop a batch's update once a minibatch's approximate KL exceeds this (null: off)
 reward_scale: 0.001     # rewards x this for the optimiser; logged returns stay in SPEC units
 value_norm: false       # RunningValueNorm inside MAPPOLoss

@@ -32,6 +32,7 @@ from giveway.evaluation.rollouts import run_episodes
 from giveway.training.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from giveway.training.mappo import Learner, make_learner
 
+LR_SCHEDULES = ("constant", "kl_adaptive")
 LOSS_KEYS = (
     "loss_objective",
     "loss_critic",
@@ -65,6 +66,17 @@ def check(cfg: TrainConfig) -> None:
         raise ValueError(
             "algo.epochs >= 1, algo.lr > 0 and algo.total_frames >= "
             "algo.frames_per_batch are required"
+        )
+    if a.lr_schedule not in LR_SCHEDULES:
+        raise ValueError(
+            f"algo.lr_schedule: unknown schedule {a.lr_schedule!r}; known: {list(LR_SCHEDULES)}"
+        )
+    if a.lr_schedule == "kl_adaptive" and not (
+        0 < a.lr_min <= a.lr <= a.lr_max and a.desired_kl > 0
+    ):
+        raise ValueError(
+            "algo.lr_schedule=kl_adaptive needs 0 < algo.lr_min <= algo.lr <= algo.lr_max and "
+            "algo.desired_kl > 0"
         )
     if a.collector not in ("single", "multi_sync"):
         raise ValueError(
@@ -133,6 +145,17 @@ def _set_rng_state(state: dict[str, Any], envs: list[GiveWayEnv]) -> None:
             g.bit_generator.state = s
 
 
+def _adapt_lr(optimizer: torch.optim.Optimizer, kl: float, cfg: TrainConfig) -> None:
+    """KL-adaptive step size: shrink it when a minibatch moved the policy too far, grow it
+    when the policy hardly moved."""
+    a = cfg.algo
+    for group in optimizer.param_groups:
+        if kl > 2.0 * a.desired_kl:
+            group["lr"] = max(group["lr"] / 1.5, a.lr_min)
+        elif kl < a.desired_kl / 2.0:
+            group["lr"] = min(group["lr"] * 1.5, a.lr_max)
+
+
 def _update(learner: Learner, batch: Any, cfg: TrainConfig) -> dict[str, float]:
     """GAE, then PPO epochs over minibatches sampled without replacement."""
     with torch.no_grad():
@@ -154,6 +177,8 @@ def _update(learner: Learner, batch: Any, cfg: TrainConfig) -> dict[str, float]:
             for k in LOSS_KEYS:
                 sums[k] += float(out[k].detach().mean()) if k in out.keys() else 0.0
             kl = float(out["kl_approx"].detach().mean())
+            if cfg.algo.lr_schedule == "kl_adaptive":
+                _adapt_lr(learner.optimizer, kl, cfg)
             if cfg.algo.target_kl is not None and kl > cfg.algo.target_kl:
                 break  # the policy moved far enough from the one that collected the batch
         else:
@@ -161,6 +186,7 @@ def _update(learner: Learner, batch: Any, cfg: TrainConfig) -> dict[str, float]:
         break
     out_metrics = {f"train/{k}": v / steps for k, v in sums.items()}
     out_metrics["train/epochs_run"] = steps / n_mb
+    out_metrics["train/lr"] = learner.optimizer.param_groups[0]["lr"]
     return out_metrics
 
 
@@ -250,9 +276,11 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
                 f"checkpoint {cfg.resume} does not fit this config: {str(err).splitlines()[0]}"
             ) from None
         # the step sizes are the config's, not the checkpoint's: a long run may be continued
-        # with a smaller learning rate or entropy weight (`resume=... algo.lr=5e-5`)
-        for group in learner.optimizer.param_groups:
-            group["lr"] = cfg.algo.lr
+        # with a smaller learning rate or entropy weight (`resume=... algo.lr=5e-5`); an
+        # adaptive schedule goes on from where it was
+        if cfg.algo.lr_schedule == "constant":
+            for group in learner.optimizer.param_groups:
+                group["lr"] = cfg.algo.lr
         learner.loss.entropy_coeff = cfg.algo.entropy_coeff
         counters.update(resume["counters"])
         _set_rng_state(resume["rng"], [local_env.base_env])

@@ -120,6 +120,8 @@ def test_executed_action_is_mixed_but_ppo_stores_the_policys(tmp_path):
         (["resume=/nonexistent/checkpoint.pt"], "checkpoint /nonexistent/checkpoint.pt not found"),
         (["curriculum.scope=galaxy"], "curriculum.scope"),
         (["+algo.learning_rate=1"], "config.algo.learning_rate"),
+        (["algo.lr_schedule=cosine"], "algo.lr_schedule: unknown schedule 'cosine'"),
+        (["algo.lr_schedule=kl_adaptive", "algo.lr_min=1e-2"], "kl_adaptive needs"),
     ],
 )
 def test_bad_configs_fail_with_one_clear_line(tmp_path, overrides, message):
@@ -346,3 +348,24 @@ def test_shipping_a_run_without_checkpoint_is_one_error_line(tmp_path):
     )
     last = done.stderr.strip().splitlines()[-1]  # (pybullet prints its build line first)
     assert done.returncode == 2 and last.startswith("error:") and "not found" in last
+
+
+def test_kl_adaptive_lr_shrinks_on_large_kl_grows_on_small_within_bounds(tmp_path):
+    from giveway.config import TrainConfig, structured
+    from giveway.training.loop import _adapt_lr
+
+    c = structured(TrainConfig, cfg(tmp_path, "algo.lr_schedule=kl_adaptive"), "config")
+    opt = torch.optim.SGD([torch.nn.Parameter(torch.zeros(1))], lr=1e-4)
+    _adapt_lr(opt, kl=0.05, cfg=c)  # > 2 x desired 0.01
+    assert opt.param_groups[0]["lr"] == pytest.approx(1e-4 / 1.5)
+    _adapt_lr(opt, kl=0.01, cfg=c)  # within [desired / 2, 2 x desired]: unchanged
+    assert opt.param_groups[0]["lr"] == pytest.approx(1e-4 / 1.5)
+    for _ in range(40):
+        _adapt_lr(opt, kl=0.0, cfg=c)
+    assert opt.param_groups[0]["lr"] == pytest.approx(1e-3)  # lr_max
+    for _ in range(40):
+        _adapt_lr(opt, kl=1.0, cfg=c)
+    assert opt.param_groups[0]["lr"] == pytest.approx(1e-5)  # lr_min
+    run = train(cfg(tmp_path, "algo.lr_schedule=kl_adaptive"))
+    lrs = [v for _, v in scalars(run, "train/lr")]
+    assert len(lrs) == 4 and all(1e-5 <= v <= 1e-3 for v in lrs)
