@@ -6,12 +6,8 @@ compute GAE, run PPO epochs over minibatches, log, evaluate, checkpoint.
 
 from __future__ import annotations
 
-import datetime
 import json
-import os
-import platform
 import random
-import subprocess
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -31,6 +27,7 @@ from giveway.env import GiveWayEnv, make_slot_params
 from giveway.evaluation.rollouts import run_episodes
 from giveway.training.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from giveway.training.mappo import Learner, make_learner
+from giveway.training.provenance import provenance
 
 LR_SCHEDULES = ("constant", "kl_adaptive")
 LOSS_KEYS = (
@@ -205,36 +202,6 @@ def _batch_metrics(batch: Any, curriculum: Curriculum) -> dict[str, float]:
         ret = batch["next", "agents", "episode_reward"].sum(-2).squeeze(-1)[done]
         out["train/episode_return"] = float(ret.mean())  # SPEC units, summed over robots
     return out
-
-
-def provenance(command: str | None = None) -> dict[str, Any]:
-    """What produced a run: the command line, the git commit of this code (with a `-dirty`
-    mark when its working tree had changes; None outside a git checkout), the machine and the
-    start time."""
-
-    def git(*args: str) -> str:
-        try:
-            out = subprocess.run(
-                ["git", *args],
-                capture_output=True,
-                text=True,
-                timeout=10,
-                check=True,
-                cwd=Path(__file__).resolve().parent,  # the code's repository, not the caller's
-            )
-        except (OSError, subprocess.SubprocessError):
-            return ""
-        return out.stdout.strip()
-
-    commit = git("rev-parse", "HEAD")
-    if commit and git("status", "--porcelain", "--untracked-files=no"):
-        commit += "-dirty"
-    return {
-        "command": command,
-        "commit": commit or None,
-        "machine": f"{platform.system()} {platform.machine()}, {os.cpu_count()} CPUs",
-        "started": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-    }
 
 
 def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -> Path:
