@@ -120,6 +120,9 @@ class ModelConfig:
     tanh_loc: bool = True  # bound the TanhNormal's pre-squash mean (TorchRL's tanh_loc)
     distribution: str = "tanh_normal"  # tanh_normal | normal (Gaussian, clipped by the env)
     critic_prior_weight: bool = False  # the critic also reads the slot's bootstrap weight
+    # also feed the goal as distance and bearing (computed from the state's goal x, y):
+    # steering towards it is then linear in the inputs
+    goal_polar: bool = False
 
 
 @dataclass
@@ -146,6 +149,9 @@ class AlgoConfig:
     lr_max: float = 1e-3
     reward_scale: float = 0.001  # rewards x this for the optimiser (logs stay in SPEC units)
     value_norm: bool = False  # RunningValueNorm inside MAPPOLoss
+    # each robot's optimiser reward is the robots' mean (a cooperative objective; the SPEC's
+    # rewards are per robot, so this is a reported deviation, off by default)
+    team_reward: bool = False
     collector: str = "single"  # single | multi_sync (worker processes)
     workers: int = 2  # for multi_sync
     torch_threads: int = 2

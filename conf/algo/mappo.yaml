@@ -16,6 +16,7 @@ lr_max: 1.0e-3
 target_kl: 0.05          # stop a batch's update once a minibatch's approximate KL exceeds this (null: off)
 reward_scale: 0.001     # rewards x this for the optimiser; logged returns stay in SPEC units
 value_norm: false       # RunningValueNorm inside MAPPOLoss
+team_reward: false      # optimiser reward = the robots' mean (a deviation from the SPEC's per-robot reward)
 collector: single        # single | multi_sync
 workers: 2
 torch_threads: 2

@@ -6,3 +6,4 @@ init_scale: 0.3
 tanh_loc: true           # bound the TanhNormal's pre-squash mean
 distribution: tanh_normal    # tanh_normal | normal (a Gaussian in action units, clipped by the env)
 critic_prior_weight: true  # the critic also reads the slot's bootstrap weight k/k0
+goal_polar: true         # the goal also as distance and bearing (cos, sin)

@@ -29,6 +29,7 @@ from giveway.config import ModelConfig
 
 # Fixed input scaling of the state [w, v, roll, pitch, goal x, goal y]: unit-ish ranges.
 STATE_SCALE = torch.tensor([1 / 0.75, 1 / 0.75, 1.0, 1.0, 1 / 5.0, 1 / 5.0])
+STATE_DIM = len(STATE_SCALE)
 ENCODERS = ("patch", "conv")
 DISTRIBUTIONS = ("tanh_normal", "normal")
 
@@ -89,16 +90,34 @@ class OccupancyEncoder(nn.Module):
         return self.head(self.body(x)).reshape(*lead, -1)
 
 
+def state_inputs(cfg: ModelConfig) -> int:
+    """Width of the per-robot state features: the scaled state, plus the goal's distance and
+    bearing (cos, sin) with `model.goal_polar`."""
+    return STATE_DIM + 3 * int(cfg.goal_polar)
+
+
 class AgentFeatures(nn.Module):
-    """(state [..., 6], occupancy [..., 80, 80]) -> [..., 6 + features], per robot."""
+    """(state [..., 6], occupancy [..., 80, 80]) -> [..., state_inputs + features], per robot.
+
+    With `goal_polar` the goal (robot frame) is also given as distance / 5 m and the bearing's
+    cos and sin: the same information as goal x, y, but homing on it (turn by the bearing's
+    sine) is linear in the inputs, where from x / 5, y / 5 the network must learn a division.
+    """
 
     def __init__(self, cfg: ModelConfig) -> None:
         super().__init__()
         self.encoder = OccupancyEncoder(cfg.encoder, cfg.map_features)
+        self.goal_polar = cfg.goal_polar
         self.register_buffer("scale", STATE_SCALE.clone())
 
     def forward(self, state: torch.Tensor, occupancy: torch.Tensor) -> torch.Tensor:
-        return torch.cat([state * self.scale, self.encoder(occupancy)], dim=-1)
+        parts = [state * self.scale]
+        if self.goal_polar:
+            goal = state[..., 4:6]
+            dist = goal.norm(dim=-1, keepdim=True)
+            bearing = goal / dist.clamp_min(1e-6)
+            parts.append(torch.cat([dist / 5.0, bearing], dim=-1))
+        return torch.cat([*parts, self.encoder(occupancy)], dim=-1)
 
 
 OBS_KEYS = [("agents", "observation", "state"), ("agents", "observation", "occupancy")]
@@ -109,7 +128,7 @@ def _head(
 ) -> MultiAgentMLP:
     """Per-robot MLP over the robots' features, parameters shared across robots."""
     return MultiAgentMLP(
-        n_agent_inputs=6 + cfg.map_features + extra_inputs,
+        n_agent_inputs=state_inputs(cfg) + cfg.map_features + extra_inputs,
         n_agent_outputs=outputs,
         n_agents=num_robots,
         centralized=centralized,

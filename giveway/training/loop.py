@@ -17,7 +17,7 @@ import numpy as np
 import torch
 from omegaconf import OmegaConf
 from torchrl.collectors import Collector, MultiSyncCollector
-from torchrl.envs import Compose, RewardScaling, RewardSum, TransformedEnv
+from torchrl.envs import Compose, RewardScaling, RewardSum, TransformedEnv, UnaryTransform
 from torchrl.record.loggers import Logger, get_logger
 from tqdm import tqdm
 
@@ -90,13 +90,18 @@ def _make_env(cfg: TrainConfig, params: Any, seed: int) -> TransformedEnv:
     scaled for the optimiser (with a +1000 goal, raw values are too large for Adam's steps)."""
     env = GiveWayEnv(config=cfg.env, reward=cfg.reward, seed=seed, slot_params=params, device=None)
     key = ("agents", "reward")
-    return TransformedEnv(
-        env,
-        Compose(
-            RewardSum(in_keys=[key], out_keys=[("agents", "episode_reward")]),
-            RewardScaling(loc=0.0, scale=cfg.algo.reward_scale, in_keys=[key]),
-        ),
-    )
+    transforms = [
+        RewardSum(in_keys=[key], out_keys=[("agents", "episode_reward")]),
+        RewardScaling(loc=0.0, scale=cfg.algo.reward_scale, in_keys=[key]),
+    ]
+    if cfg.algo.team_reward:
+        transforms.append(UnaryTransform(in_keys=[key], out_keys=[key], fn=team_mean))
+    return TransformedEnv(env, Compose(*transforms))
+
+
+def team_mean(reward: torch.Tensor) -> torch.Tensor:
+    """[..., robots, 1] -> every robot gets the robots' mean reward (`algo.team_reward`)."""
+    return reward.mean(dim=-2, keepdim=True).expand_as(reward).clone()
 
 
 class _EnvFactory:
@@ -195,6 +200,11 @@ def _batch_metrics(batch: Any, curriculum: Curriculum) -> dict[str, float]:
         out["train/success"] = 100.0 * np.mean([e.success for e in eps])
         out["train/robot_collision"] = 100.0 * np.mean([e.robot_collision for e in eps])
         out["train/obstacle_contact"] = 100.0 * np.mean([e.obstacle_contact for e in eps])
+        out["train/timeout"] = 100.0 * np.mean([e.timeout for e in eps])
+        # ended by the "every robot still driving touches an obstacle" rule
+        out["train/stuck"] = 100.0 * np.mean(
+            [not (e.curriculum_success or e.robot_collision or e.timeout) for e in eps]
+        )
         ttg = [e.seconds for e in eps if e.curriculum_success]
         if ttg:
             out["train/ttg"] = float(np.mean(ttg))

@@ -31,3 +31,21 @@ def test_actor_is_decentralised_and_bounded_critic_centralised():
     vb = critic(other.clone())["agents", "state_value"]
     assert va.shape == (3, 2, 1) and not torch.equal(va[:, 0], vb[:, 0])  # sees both robots
     env.close()
+
+
+def test_goal_polar_adds_distance_and_bearing_of_the_goal():
+    from giveway.policies.models import AgentFeatures
+
+    feat = AgentFeatures(ModelConfig(goal_polar=True))
+    state = torch.tensor([[0.0, 0.0, 0.0, 0.0, 3.0, -4.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    out = feat(state, torch.zeros(2, 80, 80, dtype=torch.uint8))
+    assert out.shape == (2, 6 + 3 + 64)
+    assert torch.allclose(out[0, 6:9], torch.tensor([1.0, 0.6, -0.8]))  # 5 m / 5, cos, sin
+    assert torch.isfinite(out[1]).all()  # on the goal: no division by zero
+    env = GiveWayEnv(num_envs=2, num_robots=2, seed=0)
+    actor = make_actor(ModelConfig(goal_polar=True), env.full_action_spec, 2)
+    critic = make_critic(ModelConfig(goal_polar=True), 2)
+    td = env.reset()
+    assert actor(td.clone())["agents", "action"].shape == (2, 2, 2)
+    assert critic(td.clone())["agents", "state_value"].shape == (2, 2, 1)
+    env.close()

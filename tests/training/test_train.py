@@ -279,6 +279,24 @@ def test_training_env_scales_rewards_but_logs_spec_units():
     assert torch.allclose(td["next", "agents", "episode_reward"], torch.tensor(-0.1), atol=0.04)
 
 
+def test_team_reward_gives_each_robot_the_mean_but_logs_stay_per_robot():
+    from tensordict import TensorDict
+
+    from giveway.config import TrainConfig, replace
+    from giveway.env import make_slot_params
+    from giveway.training.loop import _make_env
+
+    c = TrainConfig()
+    c.algo = replace(c.algo, team_reward=True)
+    env = _make_env(c, make_slot_params(c.env.num_envs, c.env), 0)
+    # one robot on the goal step (+1000), the other scraping a wall (-0.1 - 0.03)
+    reward = torch.tensor([[1000.0], [-0.13]]).expand(c.env.num_envs, 2, 1)
+    td = TensorDict({("agents", "reward"): reward.clone()}, batch_size=[c.env.num_envs])
+    out = env.transform[-1](td)
+    assert torch.allclose(out["agents", "reward"], torch.tensor((1000.0 - 0.13) / 2))
+    assert [type(t).__name__ for t in env.transform][:2] == ["RewardSum", "RewardScaling"]
+
+
 def test_critic_can_read_the_bootstrap_weight(tmp_path):
     """model.critic_prior_weight: the env outputs ("agents", "prior_weight") = k/k0 and the
     critic reads it; the actor does not (its inputs stay the robot's own observation)."""
