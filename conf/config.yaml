@@ -16,6 +16,7 @@ seed: 0
 run_dir: runs/${curriculum.name}/seed${seed}
 resume: null            # path to a checkpoint.pt: continue that run
 checkpoint_every: 10    # batches
+keep_milestones: true   # a resumable copy each time the slowest slot's k or gap steps: runs/.../milestones/
 progress: true
 max_minutes: null       # stop (with a checkpoint) after this much wall-clock time
 

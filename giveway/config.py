@@ -214,6 +214,8 @@ class TrainConfig:
     run_dir: str = "runs/${curriculum.name}/seed${seed}"
     resume: str | None = None
     checkpoint_every: int = 10  # batches
+    # also keep a copy each time the slowest slot's k or gap steps (run_dir/milestones/)
+    keep_milestones: bool = True
     progress: bool = True
     max_minutes: float | None = None  # stop (and checkpoint) after this wall-clock time
     env: EnvConfig = field(default_factory=EnvConfig)

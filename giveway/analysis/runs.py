@@ -26,6 +26,8 @@ COLUMNS: tuple[str, ...] = (
     "train/success",
     "train/robot_collision",
     "train/obstacle_contact",
+    "train/timeout",
+    "train/stuck",
     "train/episode_return",
     "curriculum/k_mean",
     "curriculum/k_min",

@@ -295,9 +295,9 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
     runs = [*runs, provenance(command)]  # one entry per start: the first run, then resumes
     (run_dir / "run.json").write_text(json.dumps(runs, indent=1) + "\n")
 
-    def checkpoint() -> None:
+    def checkpoint(path: Path = ckpt_path) -> None:
         save_checkpoint(
-            ckpt_path,
+            path,
             {
                 "loss": learner.loss.state_dict(),
                 "optimizer": learner.optimizer.state_dict(),
@@ -321,6 +321,8 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
     )
     start, t_collect = time.perf_counter(), time.perf_counter()
     seconds0 = counters["seconds"]
+    now = curriculum.log()
+    last_stage = (now["curriculum/k_max"], now["curriculum/gap_max"])
     try:
         for batch in collector:
             t_update = time.perf_counter()
@@ -362,6 +364,11 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
             )
             if counters["batches"] % cfg.checkpoint_every == 0:
                 checkpoint()
+            stage = (metrics["curriculum/k_max"], metrics["curriculum/gap_max"])
+            if cfg.keep_milestones and stage != last_stage:
+                # a policy that just met the curriculum's rule: worth going back to
+                checkpoint(run_dir / "milestones" / f"k{stage[0]:.2f}_gap{stage[1]:.2f}.pt")
+                last_stage = stage
             out_of_time = cfg.max_minutes is not None and counters["seconds"] > 60 * cfg.max_minutes
             if counters["frames"] >= total or out_of_time:
                 break

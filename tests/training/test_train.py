@@ -387,3 +387,23 @@ def test_kl_adaptive_lr_shrinks_on_large_kl_grows_on_small_within_bounds(tmp_pat
     run = train(cfg(tmp_path, "algo.lr_schedule=kl_adaptive"))
     lrs = [v for _, v in scalars(run, "train/lr")]
     assert len(lrs) == 4 and all(1e-5 <= v <= 1e-3 for v in lrs)
+
+
+def test_milestones_keep_a_resumable_checkpoint_per_curriculum_step(tmp_path):
+    # one robot, short episodes the prior finishes, the rule fires on every success
+    short = [
+        "env.num_robots=1",
+        "env.start_distance=1.5",
+        "env.goal_distance=1.2",
+        "env.episode_seconds=8.0",
+    ]
+    rule = ["curriculum.scope=global", "curriculum.advance=consecutive", "curriculum.streak=1"]
+    run_dir = train(cfg(tmp_path, *rule, *short, "algo.total_frames=1024"))
+    kept = sorted((run_dir / "milestones").glob("*.pt"))
+    assert kept, "no curriculum step in the run"
+    for path in kept:
+        state = load_checkpoint(path)
+        k = max(state["curriculum"]["bootstrap"]["k"])  # the slowest slot's, as named
+        assert path.name.startswith(f"k{k:.2f}_gap2.00") and k < 400.0
+    off = train(cfg(tmp_path / "off", *rule, *short, "keep_milestones=false"))
+    assert not (off / "milestones").exists()
