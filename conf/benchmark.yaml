@@ -20,6 +20,7 @@ hybrid_astar:          # the paper's default for the slow planner: 30 trials at 
   gaps: [1.5]
 out_dir: results
 summary_only: false   # only redraw out_dir/tables.md from the JSON files there
+merge: false          # replace only these methods' rows in out_dir's JSON files (keep the others)
 progress: true
 
 reward:

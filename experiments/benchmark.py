@@ -3,6 +3,7 @@
     python experiments/benchmark.py                       # all methods, nominal and noisy
     python experiments/benchmark.py methods=[brw,rr] noisy=false trials=20
     python experiments/benchmark.py checkpoint=runs/bootstrap_gap/seed0/checkpoint.pt
+    python experiments/benchmark.py methods=[brw,rr,mappo] merge=true  # update those rows only
 
 Writes `results/table1.json` (nominal sensors), `results/table2.json` (the `noisy` profile),
 each a JSON list of per-method objects with evaluate.py's schema, and `results/tables.md`:
@@ -104,9 +105,18 @@ def run(cfg: DictConfig) -> None:
             obj["measured"] = header
             results.append(obj)
             print(f"{table} {name}: {res['trials_per_minute']:.0f} trials/minute", flush=True)
-        write_json(out_dir / f"{table}.json", results)
+        path = out_dir / f"{table}.json"
+        if cfg.merge and path.exists():  # keep the other methods' measured rows
+            fresh = {r["method"] for r in results}
+            kept = [r for r in json.loads(path.read_text()) if r["method"] not in fresh]
+            results = sorted([*kept, *results], key=lambda r: _order(r["method"]))
+        write_json(path, results)
     write_summary(out_dir, tuple(cfg.gaps))
     print(f"results: {out_dir}/table1.json, table2.json, tables.md")
+
+
+def _order(method: str) -> int:
+    return list(METHODS).index(method) if method in METHODS else len(METHODS)
 
 
 def write_summary(out_dir: Path, gaps: tuple[float, ...]) -> Path:
@@ -118,9 +128,13 @@ def write_summary(out_dir: Path, gaps: tuple[float, ...]) -> Path:
         if not path.exists():
             continue
         results = json.loads(path.read_text())
-        if table == "table1" and results:
-            r0 = results[0]
-            md.append((r0.get("measured") or f"Machine: {r0.get('machine', '?')}.") + "\n")
+        if table == "table1" and results:  # one line per run that measured these rows
+            lines = [r.get("measured") or f"Machine: {r.get('machine', '?')}." for r in results]
+            for line in dict.fromkeys(lines):
+                who = ", ".join(
+                    r["method"] for r, x in zip(results, lines, strict=True) if x == line
+                )
+                md.append(f"{line} Rows: {who}.\n")
         title = (
             "Table I (nominal sensors)"
             if table == "table1"

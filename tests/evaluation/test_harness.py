@@ -197,6 +197,30 @@ def test_benchmark_writes_both_tables_and_the_summary(tmp_path):
     )
     md = (tmp_path / "tables.md").read_text()
     assert "Table I" in md and "Table II" in md and "*paper: rr*" in md
+    # merge: a second run of one method replaces its rows and keeps the others
+    p = subprocess.run(
+        [
+            sys.executable,
+            "experiments/benchmark.py",
+            "methods=[rr]",
+            "trials=3",
+            "num_envs=3",
+            "gaps=[1.5]",
+            "env.episode_seconds=15",
+            "progress=false",
+            "noisy=false",
+            "merge=true",
+            f"out_dir={tmp_path}",
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert p.returncode == 0, p.stderr
+    res = json.loads((tmp_path / "table1.json").read_text())
+    assert [(r["method"], r["rows"][0]["trials"]) for r in res] == [("gap_follow", 2), ("rr", 3)]
+    assert "Rows: gap_follow." in (tmp_path / "tables.md").read_text()
 
 
 def test_one_robot_results_are_written(tmp_path):
