@@ -117,9 +117,9 @@ def test_learned_policy_from_a_checkpoint_and_a_wrong_shape(tmp_path, quiet_env)
         load_policy(tmp_path / "missing.pt", env)
 
 
-def _cli(*args):
+def _cli(*args, script="experiments/evaluate.py"):
     return subprocess.run(
-        [sys.executable, "experiments/evaluate.py", *args],
+        [sys.executable, script, *args],
         cwd=ROOT,
         capture_output=True,
         text=True,
@@ -167,24 +167,10 @@ def test_cli_errors_are_one_line():
 
 
 def test_benchmark_writes_both_tables_and_the_summary(tmp_path):
-    p = subprocess.run(
-        [
-            sys.executable,
-            "experiments/benchmark.py",
-            "methods=[rr,gap_follow,mappo]",
-            "trials=2",
-            "num_envs=2",
-            "gaps=[1.5]",
-            "env.episode_seconds=15",
-            "progress=false",
-            f"checkpoint={tmp_path}/none.pt",
-            f"out_dir={tmp_path}",
-        ],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    small = ["gaps=[1.5]", "env.episode_seconds=15", "progress=false", f"out_dir={tmp_path}"]
+    bench = "experiments/benchmark.py"
+    p = _cli("methods=[rr,gap_follow,mappo]", "trials=2", "num_envs=2", *small,
+             f"checkpoint={tmp_path}/none.pt", script=bench)  # fmt: skip
     assert p.returncode == 0, p.stderr
     assert "skipping mappo" in p.stderr
     for name in ("table1", "table2"):
@@ -198,25 +184,8 @@ def test_benchmark_writes_both_tables_and_the_summary(tmp_path):
     md = (tmp_path / "tables.md").read_text()
     assert "Table I" in md and "Table II" in md and "*paper: rr*" in md
     # merge: a second run of one method replaces its rows and keeps the others
-    p = subprocess.run(
-        [
-            sys.executable,
-            "experiments/benchmark.py",
-            "methods=[rr]",
-            "trials=3",
-            "num_envs=3",
-            "gaps=[1.5]",
-            "env.episode_seconds=15",
-            "progress=false",
-            "noisy=false",
-            "merge=true",
-            f"out_dir={tmp_path}",
-        ],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    p = _cli("methods=[rr]", "trials=3", "num_envs=3", "noisy=false", "merge=true", *small,
+             script=bench)  # fmt: skip
     assert p.returncode == 0, p.stderr
     res = json.loads((tmp_path / "table1.json").read_text())
     assert [(r["method"], r["rows"][0]["trials"]) for r in res] == [("gap_follow", 2), ("rr", 3)]
