@@ -29,7 +29,6 @@ from giveway.config import ModelConfig
 
 # Fixed input scaling of the state [w, v, roll, pitch, goal x, goal y]: unit-ish ranges.
 STATE_SCALE = torch.tensor([1 / 0.75, 1 / 0.75, 1.0, 1.0, 1 / 5.0, 1 / 5.0])
-STATE_DIM = len(STATE_SCALE)
 ENCODERS = ("patch", "conv")
 DISTRIBUTIONS = ("tanh_normal", "normal")
 
@@ -93,7 +92,7 @@ class OccupancyEncoder(nn.Module):
 def state_inputs(cfg: ModelConfig) -> int:
     """Width of the per-robot state features: the scaled state, plus the goal's distance and
     bearing (cos, sin) with `model.goal_polar`."""
-    return STATE_DIM + 3 * int(cfg.goal_polar)
+    return len(STATE_SCALE) + 3 * int(cfg.goal_polar)
 
 
 class AgentFeatures(nn.Module):
@@ -115,7 +114,7 @@ class AgentFeatures(nn.Module):
         if self.goal_polar:
             goal = state[..., 4:6]
             dist = goal.norm(dim=-1, keepdim=True)
-            bearing = goal / dist.clamp_min(1e-6)
+            bearing = nn.functional.normalize(goal, dim=-1, eps=1e-6)  # (cos, sin)
             parts.append(torch.cat([dist / 5.0, bearing], dim=-1))
         return torch.cat([*parts, self.encoder(occupancy)], dim=-1)
 
