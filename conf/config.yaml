@@ -15,6 +15,7 @@ defaults:
 seed: 0
 run_dir: runs/${curriculum.name}/seed${seed}
 resume: null            # path to a checkpoint.pt: continue that run
+resume_curriculum: true # false: keep the checkpoint's weights, start the curriculum as configured
 checkpoint_every: 10    # batches
 keep_milestones: true   # a resumable copy each time the slowest slot's k or gap steps: runs/.../milestones/
 progress: true

@@ -46,10 +46,18 @@ class EnvConfig:
     # training robustness: each episode moves the gap centre by uniform +-spread around
     # gap_offset (clamped so the opening stays inside the corridor); 0 keeps it fixed
     gap_offset_spread: float = 0.0
+    # training robustness: each episode draws its layout from this list (empty: `layout`) and
+    # moves the corridor's width (tunnel_width or road_width) by uniform +-corridor_width_spread
+    layout_mix: list[str] = field(default_factory=list)
+    corridor_width_spread: float = 0.0
     start_distance: float = 4.0
+    # training robustness: each episode draws the start and goal distances uniform in
+    # +-spread around start_distance / goal_distance (0 keeps them fixed)
+    start_distance_spread: float = 0.0
     start_separation: list[float] = field(default_factory=lambda: [1.0, 3.0])
     heading_noise: float = 0.0
     goal_distance: float = 4.0
+    goal_distance_spread: float = 0.0
     goal_radius: float = 0.5
     goal_min_separation: float = 1.5  # our choice: goals this far apart laterally (clamped)
     corridor_margin: float = 3.0  # end walls this far behind the starts and past the goals
@@ -213,6 +221,9 @@ class TrainConfig:
     seed: int = 0
     run_dir: str = "runs/${curriculum.name}/seed${seed}"
     resume: str | None = None
+    # false: resume the weights, optimiser and counters but start the curriculum as configured
+    # (e.g. `curriculum=gap_only` re-runs the gap curriculum under new randomisation)
+    resume_curriculum: bool = True
     checkpoint_every: int = 10  # batches
     # also keep a copy each time the slowest slot's k or gap steps (run_dir/milestones/)
     keep_milestones: bool = True

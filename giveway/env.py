@@ -30,7 +30,7 @@ from giveway.config import EnvConfig, RewardConfig, replace, structured
 from giveway.policies.prior import PRIORITIES, PriorController
 from giveway.sim.episode import sample_episode as draw_episode
 from giveway.sim.episode import separation_bounds
-from giveway.sim.geometry import LAYOUTS, Scene
+from giveway.sim.geometry import LAYOUTS, ROBOT_HALF, Scene
 from giveway.sim.noise import corrupt_maps
 from giveway.sim.occupancy import OccupancyMapper
 from giveway.sim.render import render_scene
@@ -42,6 +42,12 @@ MAP_SIZE = 80
 MAP_RESOLUTION = 0.1
 STATE_DIM = 6  # [angular velocity, linear velocity, roll, pitch, goal x, goal y]
 _SHM = "/dev/shm"
+
+
+def _spread(rng: np.random.Generator, centre: float, spread: float) -> float:
+    """centre + uniform(-spread, spread); a zero spread draws nothing, so seeds keep their
+    episodes."""
+    return centre + rng.uniform(-spread, spread) if spread > 0 else centre
 
 
 def make_slot_params(num_envs: int, cfg: EnvConfig) -> TensorDict:
@@ -116,9 +122,10 @@ class GiveWayEnv(EnvBase):
             raise ValueError(f"slot_params batch size {list(slot_params.batch_size)} != [{n}]")
         self.slot_params = slot_params
 
-        self.x_min = -(cfg.start_distance + cfg.corridor_margin)
-        self.x_max = cfg.goal_distance + cfg.corridor_margin
-        half = cfg.corridor_width / 2 + 0.3
+        # the end walls stay put: behind the farthest start and past the farthest goal drawn
+        self.x_min = -(cfg.start_distance + cfg.start_distance_spread + cfg.corridor_margin)
+        self.x_max = cfg.goal_distance + cfg.goal_distance_spread + cfg.corridor_margin
+        half = max(self._widths(cfg)) / 2 + cfg.corridor_width_spread + 0.3
         self.world = BatchedWorld(n, r, self.dt, cfg.physics_substeps, cfg.friction)
         self.mapper = OccupancyMapper(
             n, (self.x_min - 0.3, self.x_max + 0.3, -half, half), MAP_SIZE, MAP_RESOLUTION
@@ -167,13 +174,42 @@ class GiveWayEnv(EnvBase):
             )
         if n.latency_steps < 0:
             raise ValueError(f"env.noise.latency_steps must be >= 0, got {n.latency_steps}")
-        if not np.isfinite(cfg.gap_offset_spread) or cfg.gap_offset_spread < 0:
-            raise ValueError(f"env.gap_offset_spread must be >= 0, got {cfg.gap_offset_spread}")
+        for name in ("gap_offset_spread", "start_distance_spread", "goal_distance_spread"):
+            val = getattr(cfg, name)
+            if not np.isfinite(val) or val < 0:
+                raise ValueError(f"env.{name} must be >= 0, got {val}")
+        # the nearest start keeps the whole footprint (any heading) clear of the gap's wall;
+        # the nearest goal circle lies past it
+        near_start = cfg.wall_thickness / 2 + float(np.hypot(*ROBOT_HALF)) + 0.1
+        if cfg.start_distance - cfg.start_distance_spread < near_start:
+            raise ValueError(
+                f"env.start_distance - env.start_distance_spread must be >= {near_start:.2f} m "
+                f"(a robot clear of the wall), got {cfg.start_distance} - "
+                f"{cfg.start_distance_spread}"
+            )
+        near_goal = cfg.wall_thickness / 2 + cfg.goal_radius
+        if cfg.goal_distance - cfg.goal_distance_spread < near_goal:
+            raise ValueError(
+                f"env.goal_distance - env.goal_distance_spread must be >= {near_goal:.2f} m "
+                f"(the goal circle past the wall), got {cfg.goal_distance} - "
+                f"{cfg.goal_distance_spread}"
+            )
         if len(cfg.start_separation) != 2:
             raise ValueError("env.start_separation must be [low, high]")
-        separation_bounds(
-            tuple(cfg.start_separation), cfg.corridor_width, cfg.num_robots, cfg.heading_noise
-        )
+        for name in cfg.layout_mix:
+            if name not in LAYOUTS:
+                raise ValueError(f"env.layout_mix: unknown layout {name!r}; known: {list(LAYOUTS)}")
+        if not np.isfinite(cfg.corridor_width_spread) or cfg.corridor_width_spread < 0:
+            raise ValueError(
+                f"env.corridor_width_spread must be >= 0, got {cfg.corridor_width_spread}"
+            )
+        narrowest = min(GiveWayEnv._widths(cfg)) - cfg.corridor_width_spread
+        if narrowest <= 1.0:
+            raise ValueError(
+                f"env.corridor_width_spread={cfg.corridor_width_spread} leaves a {narrowest:.2f} m "
+                "corridor, narrower than a robot"
+            )
+        separation_bounds(tuple(cfg.start_separation), narrowest, cfg.num_robots, cfg.heading_noise)
         Scene(
             cfg.layout,
             cfg.corridor_width,
@@ -270,20 +306,36 @@ class GiveWayEnv(EnvBase):
         self._noise_rng = [np.random.default_rng([seed, e, 1]) for e in slots]
 
     # --- episodes ------------------------------------------------------------------------
+    @staticmethod
+    def _widths(cfg: EnvConfig) -> list[float]:
+        """The corridor widths (before any spread) of every layout an episode may draw."""
+        layouts = cfg.layout_mix or [cfg.layout]
+        return [cfg.tunnel_width if name == "tunnel" else cfg.road_width for name in layouts]
+
     def _scene_for(self, e: int, rng: np.random.Generator | None = None) -> Scene:
-        """Slot e's scene; with `env.gap_offset_spread` and an `rng`, the gap centre is drawn
-        around the slot's offset, clamped to leave 0.05 m of wall at each side."""
+        """Slot e's scene. With an `rng`, the training randomisation: the layout from
+        `env.layout_mix`, the corridor width +-`env.corridor_width_spread` (never narrower than
+        the gap + 0.2 m), the gap centre +-`env.gap_offset_spread` around the slot's offset,
+        clamped to leave 0.05 m of wall at each side. Each is drawn only when it is on, so the
+        episodes of a seed do not change when it is off."""
         p = self.slot_params
         cfg = self.cfg
         width, offset = float(p["gap_width"][e]), float(p["gap_offset"][e])
+        layout, corridor = cfg.layout, cfg.corridor_width
+        if rng is not None and cfg.layout_mix:
+            layout = cfg.layout_mix[int(rng.integers(len(cfg.layout_mix)))]
+            corridor = cfg.tunnel_width if layout == "tunnel" else cfg.road_width
+        if rng is not None and cfg.corridor_width_spread > 0:
+            corridor += rng.uniform(-1, 1) * cfg.corridor_width_spread
+            corridor = max(corridor, width + 0.2 + 2 * abs(offset))
         if cfg.gap_offset_spread > 0 and rng is not None:
-            reach = max(cfg.corridor_width / 2 - width / 2 - 0.05, 0.0)
+            reach = max(corridor / 2 - width / 2 - 0.05, 0.0)
             offset = float(
                 np.clip(offset + rng.uniform(-1, 1) * cfg.gap_offset_spread, -reach, reach)
             )
         return Scene(
-            cfg.layout,
-            cfg.corridor_width,
+            layout,
+            corridor,
             width,
             offset,
             cfg.wall_thickness,
@@ -303,11 +355,11 @@ class GiveWayEnv(EnvBase):
         poses, goals = draw_episode(
             rng,
             num_robots=self.num_robots,
-            corridor_width=cfg.corridor_width,
-            start_distance=cfg.start_distance,
+            corridor_width=scene.corridor_width,
+            start_distance=_spread(rng, cfg.start_distance, cfg.start_distance_spread),
             separation=tuple(cfg.start_separation),
             heading_noise=cfg.heading_noise,
-            goal_distance=cfg.goal_distance,
+            goal_distance=_spread(rng, cfg.goal_distance, cfg.goal_distance_spread),
             goal_min_separation=cfg.goal_min_separation,
         )
         self.prior.reset(e, rng, poses[:, 1])

@@ -175,6 +175,13 @@ def test_goal_in_the_robot_frame(quiet_env):
         ({"start_separation": [3.9, 4.0]}, "env.start_separation"),
         ({"layout": "road", "start_separation": [2.5, 3.0]}, "env.start_separation"),
         ({"gap_offset_spread": -0.1}, "env.gap_offset_spread"),
+        ({"start_distance_spread": -0.1}, "env.start_distance_spread"),
+        ({"start_distance_spread": 3.5}, "env.start_distance - env.start_distance_spread"),
+        ({"goal_distance_spread": 3.5}, "env.goal_distance - env.goal_distance_spread"),
+        ({"layout_mix": ["tunnel", "maze"]}, "env.layout_mix"),
+        ({"corridor_width_spread": -0.5}, "env.corridor_width_spread"),
+        ({"corridor_width_spread": 3.6}, "env.corridor_width_spread"),
+        ({"layout_mix": ["road"], "corridor_width_spread": 1.1}, "env.start_separation"),
     ],
 )
 def test_bad_config_names_the_field(kw, field):
@@ -245,6 +252,71 @@ def test_gap_offset_spread_moves_the_gap_per_episode_within_the_corridor():
     assert len(np.unique(spread.round(4))) == spread.size  # a new centre each episode
     assert np.abs(spread).max() <= 2.25 - 0.5 - 0.05 + 1e-6  # clamped inside the corridor
     np.testing.assert_array_equal(spread, offsets(1.5))  # the same seed, the same gaps
+
+
+def test_start_and_goal_distance_spreads_draw_per_episode():
+    def draws(spread, seed=0):
+        env = GiveWayEnv(
+            num_envs=4,
+            num_robots=2,
+            seed=seed,
+            start_distance_spread=spread,
+            goal_distance_spread=spread,
+        )
+        out = []
+        for _ in range(3):
+            info = env.reset()["agents", "info"]
+            out.append([info["pose"][..., 0].numpy(), info["goal"][..., 0].numpy()])
+        # the end walls stay behind the farthest start and past the farthest goal
+        assert env.scenes[0].x_min == pytest.approx(-(4.0 + spread + 3.0))
+        assert env.scenes[0].x_max == pytest.approx(4.0 + spread + 3.0)
+        env.close()
+        return np.array(out)  # [episode, start | goal, slot, robot]
+
+    fixed, spread = draws(0.0), draws(1.0)
+    assert (fixed[:, 0] == -4.0).all() and (fixed[:, 1] == 4.0).all()
+    # side by side: both robots of an episode share the draw; episodes and slots differ
+    assert (spread[..., 0] == spread[..., 1]).all()
+    assert len(np.unique(spread[:, 0].round(4))) == 12
+    assert ((spread[:, 0] >= -5.0) & (spread[:, 0] <= -3.0)).all()
+    assert ((spread[:, 1] >= 3.0) & (spread[:, 1] <= 5.0)).all()
+    np.testing.assert_array_equal(spread, draws(1.0))  # the same seed, the same episodes
+
+
+def test_layout_mix_and_corridor_spread_draw_per_episode():
+    def scenes(seed=0):
+        env = GiveWayEnv(
+            num_envs=4,
+            num_robots=2,
+            seed=seed,
+            gap_width=0.85,
+            layout_mix=["tunnel", "road"],
+            corridor_width_spread=0.4,
+            gap_offset_spread=0.5,
+        )
+        out = []
+        for _ in range(6):
+            td = env.reset()
+            y = td["agents", "info", "pose"][..., 1].numpy()
+            for e, scene in enumerate(env.scenes):
+                base = 4.5 if scene.layout == "tunnel" else 3.0
+                assert abs(scene.corridor_width - base) <= 0.4 + 1e-9
+                lo, hi = scene.gap_edges
+                assert -scene.half_width < lo and hi < scene.half_width
+                assert (np.abs(y[e]) + 0.39 <= scene.half_width).all()  # starts inside it
+                # the map shows this episode's scene: a side wall / road edge just outside
+                ix = int((-2.0 - env.mapper.x0) / env.mapper.res)
+                iy = int((scene.half_width + 0.1 - env.mapper.y0) / env.mapper.res)
+                assert env.mapper.bitmap[e, ix, iy] == 1
+            out.append([(s.layout, round(s.corridor_width, 6)) for s in env.scenes])
+        env.close()
+        return out
+
+    drawn = scenes()
+    layouts = {layout for episode in drawn for layout, _ in episode}
+    widths = {width for episode in drawn for _, width in episode}
+    assert layouts == {"tunnel", "road"} and len(widths) == 24
+    assert drawn == scenes()  # the same seed, the same scenes
 
 
 def _make_env(params):

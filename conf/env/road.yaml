@@ -13,10 +13,14 @@ wall_thickness: 0.3
 gap_width: 0.85
 gap_offset: 0.0
 gap_offset_spread: 0.0   # per episode: the gap centre moves by uniform +-this (training robustness)
+layout_mix: []           # per episode: the layout drawn from this list, e.g. [tunnel,road] (training robustness)
+corridor_width_spread: 0.0  # per episode: tunnel_width / road_width uniform +-this (training robustness)
 start_distance: 4.0
+start_distance_spread: 0.0  # per episode: start distance uniform +-this (training robustness)
 start_separation: [1.0, 3.0]
 heading_noise: 0.0
 goal_distance: 4.0
+goal_distance_spread: 0.0   # per episode: goal distance uniform +-this (training robustness)
 goal_radius: 0.5
 goal_min_separation: 1.5
 corridor_margin: 3.0

@@ -245,7 +245,8 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
         try:
             learner.loss.load_state_dict(resume["loss"])
             learner.optimizer.load_state_dict(resume["optimizer"])
-            curriculum.load_state_dict(resume["curriculum"])
+            if cfg.resume_curriculum:
+                curriculum.load_state_dict(resume["curriculum"])
             for i, hook in enumerate(hooks):
                 hook.load_state_dict(resume.get("hooks", [{}] * len(hooks))[i])
         except (RuntimeError, ValueError, KeyError) as err:
@@ -277,11 +278,15 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
             learner.actor,
             **kw,
         )
-    eval_env = GiveWayEnv(  # the target gap and the `none` noise profile (all of it off)
+    eval_env = GiveWayEnv(  # the nominal task: target gap, no noise, no training randomisation
         config=replace(
             cfg.env,
             num_envs=cfg.eval.num_envs,
             gap_width=cfg.eval.gap_width,
+            gap_offset_spread=0.0,
+            start_distance_spread=0.0,
+            goal_distance_spread=0.0,
+            heading_noise=0.0,
             privileged_info=True,  # the outcome counting reads it; the actor never does
             noise=NoiseConfig(name="none", dropout=0.0),
         ),

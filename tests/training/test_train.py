@@ -98,6 +98,27 @@ def test_resume_continues_counters_and_curriculum(tmp_path):
     assert frames[-4:] == [320, 384, 448, 512]
 
 
+def test_resume_can_restart_the_curriculum_under_new_randomisation(tmp_path):
+    # a policy past its gap curriculum, re-run through it on randomised layouts
+    train(cfg(tmp_path, *EVERY_SUCCESS, "curriculum=end_to_end"))
+    train(
+        cfg(
+            tmp_path,
+            *EVERY_SUCCESS,
+            f"resume={tmp_path / 'checkpoint.pt'}",
+            "resume_curriculum=false",
+            "curriculum=gap_only",
+            "env.gap_offset_spread=0.5",
+            "env.layout_mix=[tunnel,road]",
+            "algo.total_frames=512",
+        )
+    )
+    second = load_checkpoint(tmp_path / "checkpoint.pt")
+    assert second["counters"]["frames"] == 512 and second["curriculum"]["name"] == "gap_only"
+    gaps = [g for _, g in scalars(tmp_path, "curriculum/gap_mean")]
+    assert gaps[:4] == [0.85] * 4 and gaps[4] > 0.85  # restarted from curriculum.gap.start
+
+
 def test_executed_action_is_mixed_but_ppo_stores_the_policys(tmp_path):
     from giveway.env import GiveWayEnv
 
