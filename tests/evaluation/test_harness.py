@@ -192,6 +192,37 @@ def test_benchmark_writes_both_tables_and_the_summary(tmp_path):
     assert "Rows: gap_follow." in (tmp_path / "tables.md").read_text()
 
 
+def test_robustness_matrix_over_variations_with_merge(tmp_path):
+    out = tmp_path / "rob"
+    chosen = ["only=[nominal,road,offset]", "+variations.offset={gap_offset:0.3}"]
+    small = ["gaps=[1.5]", "env.episode_seconds=15", "progress=false", f"out={out}", *chosen]
+    script = "experiments/robustness.py"
+    p = _cli("methods=[rr,gap_follow]", "trials=2", "num_envs=2", *small, script=script)
+    assert p.returncode == 0, p.stderr
+    res = json.loads(out.with_suffix(".json").read_text())
+    assert [(r["variation"], r["method"]) for r in res] == [
+        (v, m) for v in ("nominal", "road", "offset") for m in ("rr", "gap_follow")
+    ]
+    road = res[2]
+    assert road["overrides"] == {"layout": "road"} and road["config"]["env"]["layout"] == "road"
+    assert res[4]["config"]["env"]["gap_offset"] == 0.3 and res[0]["rows"][0]["trials"] == 2
+    md = out.with_suffix(".md").read_text()
+    assert "| road | `layout=road` |" in md and "rr @ 1.5 m" in md
+    assert out.with_suffix(".png").stat().st_size > 10_000
+    # merge: re-measure one method, keep the other's rows (order: variation, then method)
+    p = _cli("methods=[gap_follow]", "trials=3", "num_envs=3", "merge=true", *small, script=script)
+    assert p.returncode == 0, p.stderr
+    res = json.loads(out.with_suffix(".json").read_text())
+    assert [(r["method"], r["rows"][0]["trials"]) for r in res[:2]] == [
+        ("gap_follow", 3),
+        ("rr", 2),
+    ]
+    # a misspelt field in a variation is named before anything runs
+    bad = ["only=[bad]", "+variations.bad={gap_widht:1.0}"]
+    p = _cli("methods=[rr]", *small[:-2], *bad, script=script)
+    assert p.returncode == 2 and "variations.bad" in p.stderr and "gap_widht" in p.stderr
+
+
 def test_one_robot_results_are_written(tmp_path):
     from giveway.evaluation.harness import result_json
     from giveway.evaluation.tables import write_json

@@ -1,0 +1,138 @@
+"""Every method on held-out variations of layout, geometry and starts (`conf/robustness.yaml`).
+
+    python experiments/robustness.py                              # mappo, brw, rr; 50 trials
+    python experiments/robustness.py methods=[mappo] trials=20 checkpoint=runs/.../checkpoint.pt
+    python experiments/robustness.py only=[nominal,mine] '+variations.mine={gap_offset:0.4}'
+
+Each variation is a set of `env.*` overrides on the nominal task (noise-free sensors), run
+through the same evaluation as Tables I and II. Writes `<out>.json` (a list of evaluate.py's
+result objects, without the per-trial lists, each with its `variation` and `overrides`),
+`<out>.md` (the matrix and the command) and `<out>.png` (a heatmap).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+import hydra
+from omegaconf import DictConfig, OmegaConf
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from giveway.analysis.robustness import plot_robustness, robustness_markdown  # noqa: E402
+from giveway.config import (  # noqa: E402
+    EnvConfig,
+    EvaluationConfig,
+    PolicyConfig,
+    RewardConfig,
+    structured,
+)
+from giveway.evaluation.harness import evaluate, result_json  # noqa: E402
+from giveway.evaluation.tables import machine, write_json  # noqa: E402
+from giveway.policies.registry import METHODS  # noqa: E402
+from giveway.training.checkpoint import CheckpointError  # noqa: E402
+
+
+@hydra.main(version_base="1.3", config_path="../conf", config_name="robustness")
+def main(cfg: DictConfig) -> None:
+    try:
+        run(cfg)
+    except (ValueError, KeyError, TypeError, OSError, CheckpointError) as err:
+        print(f"error: {str(err).splitlines()[0]}", file=sys.stderr)
+        sys.exit(2)
+
+
+def variation_envs(base: DictConfig, variations: DictConfig) -> dict[str, EnvConfig]:
+    """Each variation's EnvConfig: the base env with its overrides (checked, by field name)."""
+    out = {}
+    for name, over in variations.items():
+        merged = OmegaConf.merge(OmegaConf.to_container(base), over or {})  # checked below
+        out[str(name)] = structured(EnvConfig, merged, f"variations.{name}")
+    return out
+
+
+def run(cfg: DictConfig) -> None:
+    unknown = [m for m in cfg.methods if m not in METHODS]
+    if unknown or not cfg.methods:
+        raise ValueError(f"methods: unknown {unknown}; known: {list(METHODS)}")
+    if not cfg.variations:
+        raise ValueError("variations is empty")
+    if "mappo" in cfg.methods and not (cfg.checkpoint and Path(cfg.checkpoint).is_file()):
+        raise ValueError(f"checkpoint: no policy file at {cfg.checkpoint} for mappo")
+    missing = [v for v in cfg.only if v not in cfg.variations]
+    if missing:
+        raise ValueError(f"only: unknown variations {missing}; known: {list(cfg.variations)}")
+    chosen = {v: cfg.variations[v] for v in (cfg.only or cfg.variations)}
+    envs = variation_envs(cfg.env, chosen)  # every variation checked before any runs
+    reward = structured(RewardConfig, cfg.reward, "reward")
+    ev = EvaluationConfig(
+        gaps=list(cfg.gaps),
+        trials=cfg.trials,
+        seed=cfg.seed,
+        num_envs=cfg.num_envs,
+        progress=cfg.progress,
+    )
+    header = (
+        f"Machine: {machine()}. Command: `python experiments/robustness.py "
+        f"{' '.join(sys.argv[1:])}`; {cfg.trials} trials a gap, seed {cfg.seed}; "
+        f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}."
+    )
+    results = []
+    for name, env in envs.items():
+        for method in cfg.methods:
+            policy = PolicyConfig(
+                name=method, checkpoint=cfg.checkpoint if method == "mappo" else None
+            )
+            res = evaluate(policy, env, ev, reward)
+            config = OmegaConf.to_container(
+                OmegaConf.structured({"env": env, "policy": policy, "eval": ev})
+            )
+            obj = result_json(res, config)
+            obj.pop("per_trial")
+            over = cfg.variations[name]
+            overrides = OmegaConf.to_container(over) if over else {}
+            obj |= {"variation": name, "overrides": overrides, "measured": header}
+            results.append(obj)
+            print(
+                f"{name} {method}: "
+                + ", ".join(f"{r['gap']:g} m {r['success']:.0f} %" for r in res["rows"]),
+                flush=True,
+            )
+    out = Path(cfg.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    if cfg.merge and out.with_suffix(".json").exists():  # keep the other methods' rows
+        fresh = {(r["variation"], r["method"]) for r in results}
+        kept = [
+            r
+            for r in json.loads(out.with_suffix(".json").read_text())
+            if (r["variation"], r["method"]) not in fresh
+        ]
+        order = {v: i for i, v in enumerate(envs)}
+        methods = list(METHODS)
+        results = sorted(
+            [*kept, *results],
+            key=lambda r: (order.get(r["variation"], len(order)), methods.index(r["method"])),
+        )
+    write_json(out.with_suffix(".json"), results)
+    headers = list(dict.fromkeys(r["measured"] for r in results))
+    md = [
+        "# Robustness: held-out variations of layout, geometry and starts\n",
+        *(f"{h} Rows: {', '.join(_methods(results, h))}.\n" for h in headers),
+        "Success % (failures: RC robot-robot collisions, OC obstacle contacts, TO timeouts).\n",
+        robustness_markdown(results),
+        f"\n![heatmap]({out.with_suffix('.png').name})\n",
+    ]
+    out.with_suffix(".md").write_text("\n".join(md) + "\n")
+    plot_robustness(results, out.with_suffix(".png"))
+    print(f"results: {out}.json, {out}.md, {out}.png")
+
+
+def _methods(results: list[dict], measured: str) -> list[str]:
+    return list(dict.fromkeys(r["method"] for r in results if r["measured"] == measured))
+
+
+if __name__ == "__main__":
+    main()
