@@ -163,11 +163,18 @@ def test_notebook_draws_every_figure_from_a_full_results_folder(tmp_path):
     }
     (results / "behaviours").mkdir()
     (results / "behaviours" / "frequencies.json").write_text(json.dumps(freq))
+    robustness = [
+        {**_table(m), "variation": v, "overrides": o}
+        for v, o in (("nominal", {}), ("road", {"layout": "road"}))
+        for m in ("brw", "rr")
+    ]
+    (results / "robustness.json").write_text(json.dumps(robustness))
 
     outputs, _ = run_notebook(tmp_path)
-    assert images(outputs) == 4  # Fig. 5A, 5B, 3B, behaviours
+    assert images(outputs) == 5  # Fig. 5A, 5B, 3B, behaviours, robustness
     tables = markdown(outputs)
-    assert len(tables) == 2 and "*paper: brw*" in tables[0] and "mappo (field)" in tables[1]
+    assert len(tables) == 3 and "*paper: brw*" in tables[0] and "mappo (field)" in tables[1]
+    assert "| road | `layout=road` |" in tables[2]
     out = text(outputs)
     assert "results/training/bootstrap_gap.csv" in out
     assert "bootstrap_gap: 2 seed file(s)" in out

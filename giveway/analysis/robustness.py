@@ -49,6 +49,13 @@ def robustness_markdown(results: list[dict[str, Any]]) -> str:
 
 
 def plot_robustness(results: list[dict[str, Any]], path: str | Path) -> Path:
+    """`robustness_figure` saved to `path`."""
+    path = Path(path)
+    robustness_figure(results).savefig(path, dpi=120)
+    return path
+
+
+def robustness_figure(results: list[dict[str, Any]]) -> Figure:
     """Heatmap of success % (rows: variations; columns: method and gap), each cell labelled."""
     variations, cols, cells = _grid(results)
     grid = np.full((len(variations), len(cols)), np.nan)
@@ -69,6 +76,4 @@ def plot_robustness(results: list[dict[str, Any]], path: str | Path) -> Path:
     ax.set_title("Success % on held-out variations (noise-free sensors)", fontsize=9)
     fig.colorbar(im, ax=ax, fraction=0.03, pad=0.02)
     fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=120)
-    return path
+    return fig
