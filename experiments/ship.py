@@ -4,6 +4,7 @@ produced it (command, commit, machine, frames, wall-clock, target reached or not
 `results/training/`.
 
     python experiments/ship.py runs/bootstrap_gap/seed0            # -> the default paths
+    python experiments/ship.py runs/a runs/b runs/c   # one run continued in new dirs, oldest first
     python experiments/ship.py RUN --policy out/p.pt --results out/ --name bootstrap_gap
 """
 
@@ -24,12 +25,14 @@ from giveway.policies.learned import export_policy  # noqa: E402
 from giveway.training.checkpoint import CheckpointError, load_checkpoint  # noqa: E402
 
 
-def record(run_dir: Path) -> dict[str, Any]:
-    """The facts of a run, from its checkpoint (counters, curriculum state, provenance)."""
+def record(run_dirs: list[Path]) -> dict[str, Any]:
+    """The facts of a run, from its (last dir's) checkpoint: counters, curriculum state and
+    provenance, which lists every start and resume with its command and commit."""
+    run_dir = run_dirs[-1]
     state = load_checkpoint(run_dir / "checkpoint.pt")
     c = state["counters"]
     target = c.get("target_frames")
-    table = load_run(run_dir)
+    table = load_run(run_dirs)
     last = {
         key: float(col[np.isfinite(col)][-1])
         for key in ("curriculum/k_mean", "curriculum/gap_mean", "eval/success")
@@ -37,6 +40,7 @@ def record(run_dir: Path) -> dict[str, Any]:
     }
     return {
         "run_dir": str(run_dir),
+        "chain": [str(d) for d in run_dirs],
         "provenance": state.get("provenance", []),
         "frames": int(c["frames"]),
         "batches": int(c["batches"]),
@@ -50,7 +54,12 @@ def record(run_dir: Path) -> dict[str, Any]:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("run_dir", type=Path)
+    ap.add_argument(
+        "run_dir",
+        type=Path,
+        nargs="+",
+        help="the run dir, or a chain of them (each resumed from the previous one), oldest first",
+    )
     ap.add_argument("--policy", type=Path, default=Path("checkpoints/giveway_mappo.pt"))
     ap.add_argument("--results", type=Path, default=Path("results/training"))
     ap.add_argument("--name", default=None, help="file stem (default: the curriculum name)")
@@ -62,7 +71,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     name = args.name or info["config"]["curriculum"]["name"]
     meta = {k: info[k] for k in ("provenance", "frames", "minutes", "target_frames")}
-    export_policy(args.run_dir / "checkpoint.pt", args.policy, **meta)
+    export_policy(args.run_dir[-1] / "checkpoint.pt", args.policy, **meta)
     args.results.mkdir(parents=True, exist_ok=True)
     export_run(args.run_dir, args.results / f"{name}.csv")
     info["policy_file"] = str(args.policy)

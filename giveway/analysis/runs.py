@@ -68,16 +68,24 @@ def _read_scalar(path: Path) -> dict[int, float]:
     return out
 
 
-def load_run(run_dir: str | Path) -> dict[str, np.ndarray]:
+RunDirs = str | Path | Sequence[str | Path]
+
+
+def load_run(run_dir: RunDirs) -> dict[str, np.ndarray]:
     """Every scalar of a run on one frames axis: "frames" (int64, ascending, unique) plus
-    one float column per "group/name", NaN where that scalar was not logged at that step."""
-    root = _scalars_dir(Path(run_dir))
+    one float column per "group/name", NaN where that scalar was not logged at that step.
+
+    A sequence of run dirs is one run continued in new dirs (each resumed from the previous
+    one's checkpoint), oldest first; where two log the same frames, the later one wins."""
+    dirs = [run_dir] if isinstance(run_dir, str | Path) else list(run_dir)
     series: dict[str, dict[int, float]] = {}
-    for path in sorted(root.rglob("*.csv")):
-        name = path.relative_to(root).with_suffix("").as_posix()
-        if name == "frames":  # the loop logs the step as a scalar too; it is the index here
-            continue
-        series[name] = _read_scalar(path)
+    for one in dirs:
+        root = _scalars_dir(Path(one))
+        for path in sorted(root.rglob("*.csv")):
+            name = path.relative_to(root).with_suffix("").as_posix()
+            if name == "frames":  # the loop logs the step as a scalar too; it is the index
+                continue
+            series.setdefault(name, {}).update(_read_scalar(path))
     frames = np.array(sorted({f for s in series.values() for f in s}), dtype=np.int64)
     index = {f: i for i, f in enumerate(frames.tolist())}
     table: dict[str, np.ndarray] = {"frames": frames}
@@ -93,10 +101,10 @@ def _fmt(value: float) -> str:
     return "" if not math.isfinite(value) else f"{value:.{DIGITS}g}"
 
 
-def export_run(run_dir: str | Path, out_csv: str | Path, columns: Sequence[str] = COLUMNS) -> Path:
-    """Write `columns` of `load_run(run_dir)` as one CSV with a header; a column the run did
-    not log stays empty, values keep DIGITS significant digits (frames exact). Rows where
-    none of the chosen columns was logged are dropped."""
+def export_run(run_dir: RunDirs, out_csv: str | Path, columns: Sequence[str] = COLUMNS) -> Path:
+    """Write `columns` of `load_run(run_dir)` (one dir or a chain) as one CSV with a header;
+    a column the run did not log stays empty, values keep DIGITS significant digits (frames
+    exact). Rows where none of the chosen columns was logged are dropped."""
     table = load_run(run_dir)
     columns = list(columns)
     if "frames" not in columns:

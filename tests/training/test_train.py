@@ -348,6 +348,10 @@ def test_a_run_records_its_command_and_ships_as_policy_csv_and_record(tmp_path):
     prov = json.loads((run / "run.json").read_text())
     assert prov[0]["command"] == "python experiments/train.py tiny"
     assert prov[0]["commit"] is None or len(prov[0]["commit"]) >= 40
+    # continued in a new dir: shipped as one run (the chain's logs, the last checkpoint)
+    later = tmp_path / "later"
+    resumed = cfg(later, f"resume={run / 'checkpoint.pt'}", "algo.total_frames=512")
+    train(resumed, command="python experiments/train.py tiny resumed")
 
     out = tmp_path / "ship"
     done = subprocess.run(
@@ -355,6 +359,7 @@ def test_a_run_records_its_command_and_ships_as_policy_csv_and_record(tmp_path):
             sys.executable,
             os.path.join(ROOT, "experiments", "ship.py"),
             str(run),
+            str(later),
             "--policy",
             str(out / "p.pt"),
             "--results",
@@ -367,10 +372,16 @@ def test_a_run_records_its_command_and_ships_as_policy_csv_and_record(tmp_path):
     )
     assert done.returncode == 0, done.stderr
     record = json.loads((out / "bootstrap_gap.json").read_text())
-    assert record["frames"] == 256 and record["target_reached"] is False
-    assert record["provenance"][0]["command"] == "python experiments/train.py tiny"
-    header = (out / "bootstrap_gap.csv").read_text().splitlines()[0]
-    assert header.startswith("frames,") and "curriculum/k_mean" in header
+    assert record["frames"] == 512 and record["target_reached"] is False
+    commands = [r["command"] for r in record["provenance"]]
+    assert commands == [
+        "python experiments/train.py tiny",
+        "python experiments/train.py tiny resumed",
+    ]
+    assert record["chain"] == [str(run), str(later)]
+    lines = (out / "bootstrap_gap.csv").read_text().splitlines()
+    assert lines[0].startswith("frames,") and "curriculum/k_mean" in lines[0]
+    assert [int(row.split(",")[0]) for row in lines[1:]] == list(range(64, 513, 64))
     env = GiveWayEnv(num_envs=2, num_robots=2)
     actor = load_policy(out / "p.pt", env)  # the shipped file is what policy=mappo reads
     assert actor(env.reset())["agents", "action"].shape == (2, 2, 2)
