@@ -29,6 +29,9 @@ class NoiseConfig:
     pose_std: list[float] = field(default_factory=lambda: [0.0, 0.0])  # map jitter [m, rad]
     action_scale: list[float] = field(default_factory=lambda: [1.0, 1.0])  # per episode, uniform
     latency_steps: int = 0  # the map the robot sees is this many control steps old
+    # training robustness: each episode has this profile's noise with this probability, else
+    # none at all (1.0: every episode); lets one run see clean and noisy episodes
+    episode_fraction: float = 1.0
 
 
 @dataclass

@@ -172,6 +172,10 @@ class GiveWayEnv(EnvBase):
             raise ValueError(
                 f"env.noise.pose_std must be [metres, radians] >= 0, got {list(n.pose_std)}"
             )
+        if not 0.0 <= n.episode_fraction <= 1.0:
+            raise ValueError(
+                f"env.noise.episode_fraction must be in [0, 1], got {n.episode_fraction}"
+            )
         if n.latency_steps < 0:
             raise ValueError(f"env.noise.latency_steps must be >= 0, got {n.latency_steps}")
         for name in ("gap_offset_spread", "start_distance_spread", "goal_distance_spread"):
@@ -233,6 +237,7 @@ class GiveWayEnv(EnvBase):
         self.steps = np.zeros(n, dtype=np.int64)
         self.action_scale = np.ones((n, r))
         self.dropout = np.zeros(n)
+        self.noisy = np.ones(n, dtype=bool)  # this episode has the profile's noise
         self.false_positive = np.zeros(n)
         self.gap = np.zeros((n, 2), dtype=np.float32)  # width, offset of each slot's scene
         self.obs_state = np.zeros((n, r, STATE_DIM), dtype=np.float32)
@@ -372,8 +377,14 @@ class GiveWayEnv(EnvBase):
         self.time_to_goal[e] = np.nan
         self.robot_collision[e] = False
         self.steps[e] = 0
-        self.dropout[e] = float(self.slot_params["dropout"][e])
-        self.false_positive[e] = float(self.slot_params["false_positive"][e])
+        if cfg.noise.episode_fraction < 1.0:  # drawn only when on: the noise stream, not the
+            # episode's, so starts and goals stay those of the seed
+            self.noisy[e] = self._noise_rng[e].random() < cfg.noise.episode_fraction
+        on = float(self.noisy[e])
+        if not self.noisy[e]:
+            self.action_scale[e] = 1.0
+        self.dropout[e] = on * float(self.slot_params["dropout"][e])
+        self.false_positive[e] = on * float(self.slot_params["false_positive"][e])
 
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs: Any) -> TensorDictBase:
         mask = None if tensordict is None else tensordict.get("_reset", None)
@@ -463,6 +474,7 @@ class GiveWayEnv(EnvBase):
                     for g in (self._noise_rng[e] for e in worlds)
                 ]
             )
+            jitter *= self.noisy[worlds, None, None]
             view = pose + jitter * np.array([cfg.pose_std[0], cfg.pose_std[0], cfg.pose_std[1]])
         maps = self.mapper.maps(pose, view, worlds=worlds)
         corrupt_maps(
@@ -502,6 +514,8 @@ class GiveWayEnv(EnvBase):
             return maps
         oldest = self._map_history.pop(0)
         out = oldest[worlds].copy()
+        clean = ~self.noisy[worlds]
+        out[clean] = maps[clean]  # a noise-free episode sees the current map
         newest = oldest  # recycle the buffer
         newest[worlds] = maps
         self._map_history.append(newest)

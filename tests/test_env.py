@@ -319,6 +319,44 @@ def test_layout_mix_and_corridor_spread_draw_per_episode():
     assert drawn == scenes()  # the same seed, the same scenes
 
 
+NOISY = {
+    "dropout": 0.15,
+    "false_positive": 0.005,
+    "pose_std": [0.03, 0.02],
+    "action_scale": [0.85, 1.0],
+    "latency_steps": 1,
+}
+
+
+def test_noise_episode_fraction_mixes_clean_and_noisy_episodes():
+    def run(noise):
+        env = GiveWayEnv(num_envs=8, num_robots=2, seed=3, config={"noise": noise})
+        td = env.reset()
+        maps = [td["agents", "observation", "occupancy"].clone()]
+        for _ in range(3):
+            td = act(env, td, torch.full((8, 2, 2), 0.5))
+            maps.append(td["agents", "observation", "occupancy"].clone())
+        out = (torch.stack(maps, 1), env.noisy.copy(), env.action_scale.copy())
+        out += (td["agents", "info", "pose"].clone(),)
+        env.close()
+        return out
+
+    clean, _, _, _ = run({"dropout": 0.0})
+    mixed, noisy, scale, _ = run({**NOISY, "episode_fraction": 0.5})
+    assert 0 < noisy.sum() < 8  # some slots of each kind
+    same = (mixed == clean).flatten(1).all(-1)
+    # a clean episode sees exactly the noise-free maps and is not slipped; a noisy one differs
+    assert same[~noisy].all() and not same[noisy].any()
+    assert (scale[~noisy] == 1.0).all() and (scale[noisy] < 1.0).all()
+    full = run({**NOISY, "episode_fraction": 1.0})
+    assert full[1].all()
+    again = run({**NOISY, "episode_fraction": 0.5})
+    assert torch.equal(again[0], mixed)
+    assert (again[1] == noisy).all()  # the same seed, the same draws
+    with pytest.raises(ValueError, match=r"env\.noise\.episode_fraction"):
+        GiveWayEnv(num_envs=1, config={"noise": {"episode_fraction": 1.5}})
+
+
 def _make_env(params):
     return GiveWayEnv(num_envs=2, num_robots=2, seed=0, episode_seconds=0.5, slot_params=params)
 

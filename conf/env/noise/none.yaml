@@ -5,3 +5,4 @@ false_positive: 0.0
 pose_std: [0.0, 0.0]
 action_scale: [1.0, 1.0]
 latency_steps: 0
+episode_fraction: 1.0  # each episode noisy with this probability, else noise-free
