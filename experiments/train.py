@@ -10,6 +10,7 @@
 from __future__ import annotations
 
 import os
+import signal
 import sys
 
 import hydra
@@ -19,8 +20,16 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from giveway.training.loop import train  # noqa: E402
 
 
+def _stop(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt(f"signal {signum}")  # the loop's `finally` writes the checkpoint
+
+
 @hydra.main(version_base="1.3", config_path="../conf", config_name="config")
 def main(cfg: DictConfig) -> None:
+    # SIGTERM (kill, a cluster's pre-emption) and SIGINT stop with a checkpoint; SIGINT is set
+    # explicitly because shells start background jobs with it ignored
+    signal.signal(signal.SIGTERM, _stop)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         run_dir = train(cfg, command=" ".join(["python", *sys.argv]))
     except (ValueError, KeyError, FileNotFoundError) as err:

@@ -219,6 +219,25 @@ def test_sigkill_then_resume_loses_at_most_one_interval(tmp_path):
     assert after["curriculum"]["total_episodes"] >= saved["curriculum"]["total_episodes"]
 
 
+def test_sigterm_stops_with_a_checkpoint_of_the_last_batch(tmp_path):
+    run = [sys.executable, "experiments/train.py", *TINY, f"run_dir={tmp_path}"]
+    proc = subprocess.Popen(
+        [*run, "algo.total_frames=100000", "checkpoint_every=1000"],
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,  # like a job started in the background
+    )
+    frames = tmp_path / "logs" / "scalars" / "frames.csv"
+    deadline = time.time() + 90
+    while time.time() < deadline and not (frames.exists() and len(frames.read_text()) > 30):
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=60) != 0
+    saved = load_checkpoint(tmp_path / "checkpoint.pt")  # only the stop wrote one
+    assert saved["counters"]["frames"] == max(s for s, _ in scalars(tmp_path, "frames"))
+
+
 def test_wandb_logger_offline(tmp_path, monkeypatch):
     monkeypatch.setenv("WANDB_SILENT", "true")
     run_dir = train(cfg(tmp_path, "logger=wandb", "algo.total_frames=128"))
