@@ -110,11 +110,18 @@ def run(cfg: DictConfig) -> None:
             for r in json.loads(out.with_suffix(".json").read_text())
             if (r["variation"], r["method"]) not in fresh
         ]
-        order = {v: i for i, v in enumerate(envs)}
-        methods = list(METHODS)
+        # variations in the config's order (ones it no longer has: last, as they were), then
+        # methods in the registry's order
+        order = {v: i for i, v in enumerate(cfg.variations)}
+        methods = {m: i for i, m in enumerate(METHODS)}
+        merged = [*kept, *results]
         results = sorted(
-            [*kept, *results],
-            key=lambda r: (order.get(r["variation"], len(order)), methods.index(r["method"])),
+            merged,
+            key=lambda r: (
+                order.get(r["variation"], len(order)),
+                methods.get(r["method"], len(methods)),
+                merged.index(r),
+            ),
         )
     write_json(out.with_suffix(".json"), results)
     headers = list(dict.fromkeys(r["measured"] for r in results))

@@ -17,11 +17,15 @@ import hydra
 from omegaconf import DictConfig
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from giveway.training.loop import train  # noqa: E402
+from giveway.training.loop import request_stop, stopped, train  # noqa: E402
 
 
 def _stop(signum: int, frame: object) -> None:
-    raise KeyboardInterrupt(f"signal {signum}")  # the loop's `finally` writes the checkpoint
+    """First signal: finish the batch, checkpoint, exit. A second: stop at once (the loop's
+    `finally` still writes the checkpoint)."""
+    if request_stop():
+        raise KeyboardInterrupt(f"signal {signum}")
+    print(f"signal {signum}: stopping after this batch (again to stop now)", file=sys.stderr)
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="config")
@@ -29,13 +33,15 @@ def main(cfg: DictConfig) -> None:
     # SIGTERM (kill, a cluster's pre-emption) and SIGINT stop with a checkpoint; SIGINT is set
     # explicitly because shells start background jobs with it ignored
     signal.signal(signal.SIGTERM, _stop)
-    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGINT, _stop)
     try:
         run_dir = train(cfg, command=" ".join(["python", *sys.argv]))
     except (ValueError, KeyError, FileNotFoundError) as err:
         print(f"error: {str(err).splitlines()[0]}", file=sys.stderr)
         sys.exit(2)
     print(f"run directory: {run_dir}")
+    if stopped():
+        sys.exit(130)  # stopped by a signal, not finished
 
 
 if __name__ == "__main__":

@@ -75,7 +75,11 @@ class EnvConfig:
 
     @property
     def corridor_width(self) -> float:
-        return self.tunnel_width if self.layout == "tunnel" else self.road_width
+        return self.width_of(self.layout)
+
+    def width_of(self, layout: str) -> float:
+        """The corridor width of `layout` (before any training spread)."""
+        return self.tunnel_width if layout == "tunnel" else self.road_width
 
 
 @dataclass

@@ -125,7 +125,8 @@ class GiveWayEnv(EnvBase):
         # the end walls stay put: behind the farthest start and past the farthest goal drawn
         self.x_min = -(cfg.start_distance + cfg.start_distance_spread + cfg.corridor_margin)
         self.x_max = cfg.goal_distance + cfg.goal_distance_spread + cfg.corridor_margin
-        half = max(self._widths(cfg)) / 2 + cfg.corridor_width_spread + 0.3
+        # the widest corridor drawn, + 0.1 for the "gap + 0.2 m" floor of a narrowed one
+        half = max(self._widths(cfg)) / 2 + cfg.corridor_width_spread + 0.1 + 0.3
         self.world = BatchedWorld(n, r, self.dt, cfg.physics_substeps, cfg.friction)
         self.mapper = OccupancyMapper(
             n, (self.x_min - 0.3, self.x_max + 0.3, -half, half), MAP_SIZE, MAP_RESOLUTION
@@ -178,7 +179,12 @@ class GiveWayEnv(EnvBase):
             )
         if n.latency_steps < 0:
             raise ValueError(f"env.noise.latency_steps must be >= 0, got {n.latency_steps}")
-        for name in ("gap_offset_spread", "start_distance_spread", "goal_distance_spread"):
+        for name in (
+            "gap_offset_spread",
+            "start_distance_spread",
+            "goal_distance_spread",
+            "corridor_width_spread",
+        ):
             val = getattr(cfg, name)
             if not np.isfinite(val) or val < 0:
                 raise ValueError(f"env.{name} must be >= 0, got {val}")
@@ -203,26 +209,31 @@ class GiveWayEnv(EnvBase):
         for name in cfg.layout_mix:
             if name not in LAYOUTS:
                 raise ValueError(f"env.layout_mix: unknown layout {name!r}; known: {list(LAYOUTS)}")
-        if not np.isfinite(cfg.corridor_width_spread) or cfg.corridor_width_spread < 0:
-            raise ValueError(
-                f"env.corridor_width_spread must be >= 0, got {cfg.corridor_width_spread}"
-            )
         narrowest = min(GiveWayEnv._widths(cfg)) - cfg.corridor_width_spread
+        randomised = bool(cfg.layout_mix) or cfg.corridor_width_spread > 0
         if narrowest <= 1.0:
             raise ValueError(
                 f"env.corridor_width_spread={cfg.corridor_width_spread} leaves a {narrowest:.2f} m "
                 "corridor, narrower than a robot"
             )
-        separation_bounds(tuple(cfg.start_separation), narrowest, cfg.num_robots, cfg.heading_noise)
-        Scene(
-            cfg.layout,
-            cfg.corridor_width,
-            cfg.gap_width,
-            cfg.gap_offset,
-            cfg.wall_thickness,
-            -1.0,
-            1.0,
-        )  # checks the gap against the corridor
+        sep = tuple(cfg.start_separation)
+        try:
+            separation_bounds(sep, narrowest, cfg.num_robots, cfg.heading_noise)
+        except ValueError as err:
+            if not randomised:
+                raise
+            raise ValueError(
+                f"env.layout_mix / env.corridor_width_spread: the narrowest corridor drawn "
+                f"({narrowest:.2f} m) cannot fit the start separation: {err}"
+            ) from None
+        GiveWayEnv._check_gap(cfg, cfg.gap_width, cfg.gap_offset)
+
+    @staticmethod
+    def _check_gap(cfg: EnvConfig, width: float, offset: float) -> None:
+        """The gap must fit inside the corridor of every layout an episode may draw (at its
+        nominal width: a width spread never narrows it below the gap + 0.2 m)."""
+        for layout in cfg.layout_mix or [cfg.layout]:
+            Scene(layout, cfg.width_of(layout), width, offset, cfg.wall_thickness, -1.0, 1.0)
 
     def _alloc_state(self) -> None:
         n, r = self.num_envs, self.num_robots
@@ -314,8 +325,7 @@ class GiveWayEnv(EnvBase):
     @staticmethod
     def _widths(cfg: EnvConfig) -> list[float]:
         """The corridor widths (before any spread) of every layout an episode may draw."""
-        layouts = cfg.layout_mix or [cfg.layout]
-        return [cfg.tunnel_width if name == "tunnel" else cfg.road_width for name in layouts]
+        return [cfg.width_of(name) for name in cfg.layout_mix or [cfg.layout]]
 
     def _scene_for(self, e: int, rng: np.random.Generator | None = None) -> Scene:
         """Slot e's scene. With an `rng`, the training randomisation: the layout from
@@ -329,7 +339,7 @@ class GiveWayEnv(EnvBase):
         layout, corridor = cfg.layout, cfg.corridor_width
         if rng is not None and cfg.layout_mix:
             layout = cfg.layout_mix[int(rng.integers(len(cfg.layout_mix)))]
-            corridor = cfg.tunnel_width if layout == "tunnel" else cfg.road_width
+            corridor = cfg.width_of(layout)
         if rng is not None and cfg.corridor_width_spread > 0:
             corridor += rng.uniform(-1, 1) * cfg.corridor_width_spread
             corridor = max(corridor, width + 0.2 + 2 * abs(offset))
@@ -589,15 +599,7 @@ class GiveWayEnv(EnvBase):
             for width, offset in zip(
                 new["gap_width"].tolist(), new["gap_offset"].tolist(), strict=True
             ):
-                Scene(
-                    self.cfg.layout,
-                    self.cfg.corridor_width,
-                    width,
-                    offset,
-                    self.cfg.wall_thickness,
-                    self.x_min,
-                    self.x_max,
-                )
+                self._check_gap(self.cfg, width, offset)
         for name in values:
             self.slot_params[name].copy_(new[name])
 

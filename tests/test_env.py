@@ -181,7 +181,9 @@ def test_goal_in_the_robot_frame(quiet_env):
         ({"layout_mix": ["tunnel", "maze"]}, "env.layout_mix"),
         ({"corridor_width_spread": -0.5}, "env.corridor_width_spread"),
         ({"corridor_width_spread": 3.6}, "env.corridor_width_spread"),
-        ({"layout_mix": ["road"], "corridor_width_spread": 1.1}, "env.start_separation"),
+        ({"layout_mix": ["road"], "corridor_width_spread": 1.1}, "env.layout_mix / env.corridor"),
+        # the gap must fit every layout of the mix (the road is narrower than the tunnel)
+        ({"layout_mix": ["tunnel", "road"], "gap_width": 2.0, "gap_offset": 0.6}, "env.road_width"),
     ],
 )
 def test_bad_config_names_the_field(kw, field):
@@ -337,12 +339,11 @@ def test_noise_episode_fraction_mixes_clean_and_noisy_episodes():
             td = act(env, td, torch.full((8, 2, 2), 0.5))
             maps.append(td["agents", "observation", "occupancy"].clone())
         out = (torch.stack(maps, 1), env.noisy.copy(), env.action_scale.copy())
-        out += (td["agents", "info", "pose"].clone(),)
         env.close()
         return out
 
-    clean, _, _, _ = run({"dropout": 0.0})
-    mixed, noisy, scale, _ = run({**NOISY, "episode_fraction": 0.5})
+    clean, _, _ = run({"dropout": 0.0})
+    mixed, noisy, scale = run({**NOISY, "episode_fraction": 0.5})
     assert 0 < noisy.sum() < 8  # some slots of each kind
     same = (mixed == clean).flatten(1).all(-1)
     # a clean episode sees exactly the noise-free maps and is not slipped; a noisy one differs

@@ -76,16 +76,27 @@ def load_run(run_dir: RunDirs) -> dict[str, np.ndarray]:
     one float column per "group/name", NaN where that scalar was not logged at that step.
 
     A sequence of run dirs is one run continued in new dirs (each resumed from the previous
-    one's checkpoint), oldest first; where two log the same frames, the later one wins."""
+    one's checkpoint), oldest first: each dir's rows from the next dir's first frame on are
+    dropped (logged after the checkpoint the next dir resumed from, so not in its lineage)."""
     dirs = [run_dir] if isinstance(run_dir, str | Path) else list(run_dir)
-    series: dict[str, dict[int, float]] = {}
+    per_dir = []
     for one in dirs:
         root = _scalars_dir(Path(one))
-        for path in sorted(root.rglob("*.csv")):
-            name = path.relative_to(root).with_suffix("").as_posix()
+        per_dir.append(
+            {
+                path.relative_to(root).with_suffix("").as_posix(): _read_scalar(path)
+                for path in sorted(root.rglob("*.csv"))
+            }
+        )
+    series: dict[str, dict[int, float]] = {}
+    for i, logged in enumerate(per_dir):
+        later = [f for s in per_dir[i + 1 :] for col in s.values() for f in col]
+        cut = min(later) if later else None
+        for name, values in logged.items():
             if name == "frames":  # the loop logs the step as a scalar too; it is the index
                 continue
-            series.setdefault(name, {}).update(_read_scalar(path))
+            kept = values if cut is None else {f: v for f, v in values.items() if f < cut}
+            series.setdefault(name, {}).update(kept)
     frames = np.array(sorted({f for s in series.values() for f in s}), dtype=np.int64)
     index = {f: i for i, f in enumerate(frames.tolist())}
     table: dict[str, np.ndarray] = {"frames": frames}

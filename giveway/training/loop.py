@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import random
+import threading
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -21,7 +22,7 @@ from torchrl.envs import Compose, RewardScaling, RewardSum, TransformedEnv, Unar
 from torchrl.record.loggers import Logger, get_logger
 from tqdm import tqdm
 
-from giveway.config import NoiseConfig, TrainConfig, replace, structured
+from giveway.config import EnvConfig, EvalConfig, NoiseConfig, TrainConfig, replace, structured
 from giveway.curricula import Curriculum, Hook, Slots, make_curriculum
 from giveway.env import GiveWayEnv, make_slot_params
 from giveway.evaluation.rollouts import run_episodes
@@ -30,6 +31,22 @@ from giveway.training.mappo import Learner, make_learner
 from giveway.training.provenance import provenance
 
 LR_SCHEDULES = ("constant", "kl_adaptive")
+_STOP = threading.Event()  # set by `request_stop` (e.g. from a signal handler)
+
+
+def request_stop() -> bool:
+    """Ask a running `train` to stop after the batch in progress, with a checkpoint (so the
+    checkpoint never holds a half-counted batch). True if a stop was already requested."""
+    was = _STOP.is_set()
+    _STOP.set()
+    return was
+
+
+def stopped() -> bool:
+    """Whether the last `train` was asked to stop before it finished."""
+    return _STOP.is_set()
+
+
 LOSS_KEYS = (
     "loss_objective",
     "loss_critic",
@@ -192,6 +209,25 @@ def _update(learner: Learner, batch: Any, cfg: TrainConfig) -> dict[str, float]:
     return out_metrics
 
 
+def periodic_eval_env(env: EnvConfig, ev: EvalConfig) -> EnvConfig:
+    """The training env's layout at the target gap, as the nominal task: no sensor noise and
+    none of the training's randomisation (spreads, layout mix, heading noise), so curves from
+    runs with and without it stay comparable."""
+    return replace(
+        env,
+        num_envs=ev.num_envs,
+        gap_width=ev.gap_width,
+        gap_offset_spread=0.0,
+        start_distance_spread=0.0,
+        goal_distance_spread=0.0,
+        heading_noise=0.0,
+        layout_mix=[],
+        corridor_width_spread=0.0,
+        privileged_info=True,  # the outcome counting reads it; the actor never does
+        noise=NoiseConfig(name="none", dropout=0.0),
+    )
+
+
 def _batch_metrics(batch: Any, curriculum: Curriculum) -> dict[str, float]:
     eps = curriculum.episodes
     out: dict[str, float] = {"train/episodes": float(len(eps))}
@@ -225,6 +261,7 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
     cfg.env = replace(  # the prior runs inside the env; the critic may read its weight
         cfg.env, privileged_info=False, prior_weight_obs=cfg.model.critic_prior_weight
     )
+    _STOP.clear()
     torch.manual_seed(cfg.seed)
     np.random.seed(cfg.seed)
     random.seed(cfg.seed)
@@ -278,18 +315,8 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
             learner.actor,
             **kw,
         )
-    eval_env = GiveWayEnv(  # the nominal task: target gap, no noise, no training randomisation
-        config=replace(
-            cfg.env,
-            num_envs=cfg.eval.num_envs,
-            gap_width=cfg.eval.gap_width,
-            gap_offset_spread=0.0,
-            start_distance_spread=0.0,
-            goal_distance_spread=0.0,
-            heading_noise=0.0,
-            privileged_info=True,  # the outcome counting reads it; the actor never does
-            noise=NoiseConfig(name="none", dropout=0.0),
-        ),
+    eval_env = GiveWayEnv(
+        config=periodic_eval_env(cfg.env, cfg.eval),
         reward=cfg.reward,
         seed=10_000 + cfg.seed,
         device=None,
@@ -375,7 +402,7 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
                 checkpoint(run_dir / "milestones" / f"k{stage[0]:.2f}_gap{stage[1]:.2f}.pt")
                 last_stage = stage
             out_of_time = cfg.max_minutes is not None and counters["seconds"] > 60 * cfg.max_minutes
-            if counters["frames"] >= total or out_of_time:
+            if counters["frames"] >= total or out_of_time or _STOP.is_set():
                 break
             t_collect = time.perf_counter()
     finally:

@@ -57,7 +57,8 @@ def test_load_run_sorts_rows_written_out_of_order(tmp_path):
 
 
 def test_a_chain_of_run_dirs_is_one_run(run_dir, tmp_path):
-    # continued in a new dir from a checkpoint at 8192: its rows win where both logged
+    # continued in a new dir from the checkpoint at 8192: the first dir's rows from 12288 on
+    # (logged after that checkpoint) are not the chain's
     later = tmp_path / "later"
     _write(later, "train/goal_success", [(12288, 80.0), (16384, 90.0)])
     _write(later, "eval/success", [(16384, 40.0)])
@@ -65,7 +66,9 @@ def test_a_chain_of_run_dirs_is_one_run(run_dir, tmp_path):
     assert t["frames"].tolist() == [4096, 8192, 12288, 16384]
     np.testing.assert_array_equal(t["train/goal_success"], [50.0, 62.5, 80.0, 90.0])
     np.testing.assert_array_equal(t["eval/success"], [np.nan, 10.0, np.nan, 40.0])
-    assert t["curriculum/k_mean"][0] == 400.0  # columns only the first dir logged are kept
+    # the first dir's k at 12288 and its minutes at 16384 came after the cut
+    np.testing.assert_array_equal(t["curriculum/k_mean"], [400.0, 380.0, np.nan, np.nan])
+    assert np.isnan(t["time/minutes"][-1])
     out = export_run([run_dir, later], tmp_path / "chain.csv")
     assert read_csv(out)["train/goal_success"].tolist() == [50.0, 62.5, 80.0, 90.0]
 

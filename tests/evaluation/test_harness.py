@@ -210,6 +210,17 @@ def test_robustness_matrix_over_variations_with_merge(tmp_path):
     assert "| road | `layout=road` |" in md and "rr @ 1.5 m" in md
     assert out.with_suffix(".png").stat().st_size > 10_000
     # merge: re-measure one method, keep the other's rows (order: variation, then method)
+    one = [*small[:-2], "only=[road]"]  # one variation re-measured: the others keep their place
+    p = _cli("methods=[gap_follow]", "trials=3", "num_envs=3", "merge=true", *one, script=script)
+    assert p.returncode == 0, p.stderr
+    res = json.loads(out.with_suffix(".json").read_text())
+    assert [(r["variation"], r["method"], r["rows"][0]["trials"]) for r in res[:4]] == [
+        ("nominal", "gap_follow", 2),  # merged rows: the registry's method order
+        ("nominal", "rr", 2),
+        ("road", "gap_follow", 3),
+        ("road", "rr", 2),
+    ]
+    assert [r["variation"] for r in res[4:]] == ["offset", "offset"]  # no longer configured
     p = _cli("methods=[gap_follow]", "trials=3", "num_envs=3", "merge=true", *small, script=script)
     assert p.returncode == 0, p.stderr
     res = json.loads(out.with_suffix(".json").read_text())

@@ -115,8 +115,35 @@ def test_resume_can_restart_the_curriculum_under_new_randomisation(tmp_path):
     )
     second = load_checkpoint(tmp_path / "checkpoint.pt")
     assert second["counters"]["frames"] == 512 and second["curriculum"]["name"] == "gap_only"
+    assert second["config"]["env"]["layout_mix"] == ["tunnel", "road"]
     gaps = [g for _, g in scalars(tmp_path, "curriculum/gap_mean")]
     assert gaps[:4] == [0.85] * 4 and gaps[4] > 0.85  # restarted from curriculum.gap.start
+
+
+def test_the_periodic_evaluation_is_the_nominal_task():
+    from giveway.config import EnvConfig, EvalConfig, NoiseConfig
+    from giveway.training.loop import periodic_eval_env
+
+    noisy = NoiseConfig(name="noisy", dropout=0.15, pose_std=[0.03, 0.02], latency_steps=1)
+    train_env = EnvConfig(
+        num_envs=64,
+        gap_offset_spread=0.5,
+        start_distance_spread=1.0,
+        goal_distance_spread=1.0,
+        heading_noise=0.25,
+        layout_mix=["tunnel", "road"],
+        corridor_width_spread=0.5,
+        noise=noisy,
+    )
+    ev = periodic_eval_env(train_env, EvalConfig(gap_width=0.85, num_envs=4))
+    assert ev == EnvConfig(num_envs=4, gap_width=0.85, noise=NoiseConfig(name="none", dropout=0.0))
+    env = GiveWayEnv(config=ev, seed=0)  # every episode the same scene: the nominal one
+    for _ in range(3):
+        env.reset()
+        assert {(s.layout, s.corridor_width, s.gap_offset) for s in env.scenes} == {
+            ("tunnel", 4.5, 0.0)
+        }
+    env.close()
 
 
 def test_executed_action_is_mixed_but_ppo_stores_the_policys(tmp_path):
@@ -219,7 +246,7 @@ def test_sigkill_then_resume_loses_at_most_one_interval(tmp_path):
     assert after["curriculum"]["total_episodes"] >= saved["curriculum"]["total_episodes"]
 
 
-def test_sigterm_stops_with_a_checkpoint_of_the_last_batch(tmp_path):
+def test_sigterm_finishes_the_batch_then_checkpoints(tmp_path):
     run = [sys.executable, "experiments/train.py", *TINY, f"run_dir={tmp_path}"]
     proc = subprocess.Popen(
         [*run, "algo.total_frames=100000", "checkpoint_every=1000"],
@@ -232,9 +259,11 @@ def test_sigterm_stops_with_a_checkpoint_of_the_last_batch(tmp_path):
     deadline = time.time() + 90
     while time.time() < deadline and not (frames.exists() and len(frames.read_text()) > 30):
         time.sleep(0.2)
+    assert frames.exists(), "the run logged no batch within 90 s"
     proc.send_signal(signal.SIGTERM)
-    assert proc.wait(timeout=60) != 0
+    assert proc.wait(timeout=60) == 130  # stopped, not finished
     saved = load_checkpoint(tmp_path / "checkpoint.pt")  # only the stop wrote one
+    # the batch in progress was finished and counted: the checkpoint is the last logged batch
     assert saved["counters"]["frames"] == max(s for s, _ in scalars(tmp_path, "frames"))
 
 
