@@ -27,16 +27,16 @@ from giveway.config import (  # noqa: E402
     EnvConfig,
     EvaluationConfig,
     NoiseConfig,
-    PolicyConfig,
     RewardConfig,
     replace,
     structured,
 )
-from giveway.evaluation.harness import evaluate, result_json  # noqa: E402
+from giveway.evaluation.harness import measure  # noqa: E402
 from giveway.evaluation.tables import (  # noqa: E402
     PAPER_TABLE1,
     PAPER_TABLE2,
     machine,
+    measured_lines,
     per_gap_table,
     table1,
     write_json,
@@ -92,19 +92,12 @@ def run(cfg: DictConfig) -> None:
             )
             if name == "hybrid_astar":
                 ev = replace(ev, trials=cfg.hybrid_astar.trials, gaps=list(cfg.hybrid_astar.gaps))
-            policy = PolicyConfig(name=name, checkpoint=cfg.checkpoint if name == "mappo" else None)
             if name == "mappo" and not (cfg.checkpoint and Path(cfg.checkpoint).is_file()):
                 print(f"note: skipping mappo, no checkpoint at {cfg.checkpoint}", file=sys.stderr)
                 continue
-            res = evaluate(policy, env_cfg, ev, reward)
-            config = OmegaConf.to_container(
-                OmegaConf.structured({"env": env_cfg, "policy": policy, "eval": ev})
-            )
-            obj = result_json(res, config)
-            obj.pop("per_trial")
-            obj["measured"] = header
+            obj = measure(name, env_cfg, ev, reward, checkpoint=cfg.checkpoint, measured=header)
             results.append(obj)
-            print(f"{table} {name}: {res['trials_per_minute']:.0f} trials/minute", flush=True)
+            print(f"{table} {name}: {obj['trials_per_minute']:.0f} trials/minute", flush=True)
         path = out_dir / f"{table}.json"
         if cfg.merge and path.exists():  # keep the other methods' measured rows
             fresh = {r["method"] for r in results}
@@ -129,12 +122,7 @@ def write_summary(out_dir: Path, gaps: tuple[float, ...]) -> Path:
             continue
         results = json.loads(path.read_text())
         if table == "table1" and results:  # one line per run that measured these rows
-            lines = [r.get("measured") or f"Machine: {r.get('machine', '?')}." for r in results]
-            for line in dict.fromkeys(lines):
-                who = ", ".join(
-                    r["method"] for r, x in zip(results, lines, strict=True) if x == line
-                )
-                md.append(f"{line} Rows: {who}.\n")
+            md += [f"{line}\n" for line in measured_lines(results)]
         title = (
             "Table I (nominal sensors)"
             if table == "table1"

@@ -26,12 +26,11 @@ from giveway.analysis.robustness import plot_robustness, robustness_markdown  # 
 from giveway.config import (  # noqa: E402
     EnvConfig,
     EvaluationConfig,
-    PolicyConfig,
     RewardConfig,
     structured,
 )
-from giveway.evaluation.harness import evaluate, result_json  # noqa: E402
-from giveway.evaluation.tables import machine, write_json  # noqa: E402
+from giveway.evaluation.harness import measure  # noqa: E402
+from giveway.evaluation.tables import machine, measured_lines, write_json  # noqa: E402
 from giveway.policies.registry import METHODS  # noqa: E402
 from giveway.training.checkpoint import CheckpointError  # noqa: E402
 
@@ -83,22 +82,13 @@ def run(cfg: DictConfig) -> None:
     results = []
     for name, env in envs.items():
         for method in cfg.methods:
-            policy = PolicyConfig(
-                name=method, checkpoint=cfg.checkpoint if method == "mappo" else None
-            )
-            res = evaluate(policy, env, ev, reward)
-            config = OmegaConf.to_container(
-                OmegaConf.structured({"env": env, "policy": policy, "eval": ev})
-            )
-            obj = result_json(res, config)
-            obj.pop("per_trial")
+            obj = measure(method, env, ev, reward, checkpoint=cfg.checkpoint, measured=header)
             over = cfg.variations[name]
-            overrides = OmegaConf.to_container(over) if over else {}
-            obj |= {"variation": name, "overrides": overrides, "measured": header}
+            obj |= {"variation": name, "overrides": OmegaConf.to_container(over) if over else {}}
             results.append(obj)
             print(
                 f"{name} {method}: "
-                + ", ".join(f"{r['gap']:g} m {r['success']:.0f} %" for r in res["rows"]),
+                + ", ".join(f"{r['gap']:g} m {r['success']:.0f} %" for r in obj["rows"]),
                 flush=True,
             )
     out = Path(cfg.out)
@@ -124,10 +114,9 @@ def run(cfg: DictConfig) -> None:
             ),
         )
     write_json(out.with_suffix(".json"), results)
-    headers = list(dict.fromkeys(r["measured"] for r in results))
     md = [
         "# Robustness: held-out variations of layout, geometry and starts\n",
-        *(f"{h} Rows: {', '.join(_methods(results, h))}.\n" for h in headers),
+        *(f"{line}\n" for line in measured_lines(results)),
         "Success % (failures: RC robot-robot collisions, OC obstacle contacts, TO timeouts).\n",
         robustness_markdown(results),
         f"\n![heatmap]({out.with_suffix('.png').name})\n",
@@ -135,10 +124,6 @@ def run(cfg: DictConfig) -> None:
     out.with_suffix(".md").write_text("\n".join(md) + "\n")
     plot_robustness(results, out.with_suffix(".png"))
     print(f"results: {out}.json, {out}.md, {out}.png")
-
-
-def _methods(results: list[dict], measured: str) -> list[str]:
-    return list(dict.fromkeys(r["method"] for r in results if r["measured"] == measured))
 
 
 if __name__ == "__main__":

@@ -242,6 +242,30 @@ def evaluate(
     }
 
 
+def measure(
+    method: str,
+    env: EnvConfig,
+    cfg: EvaluationConfig,
+    reward: RewardConfig | None,
+    *,
+    checkpoint: str | None = None,
+    measured: str = "",
+) -> dict[str, Any]:
+    """One method through `evaluate`, as a results-file row: `result_json` without the
+    per-trial lists, plus `measured` (the command and machine that produced it)."""
+    from omegaconf import OmegaConf
+
+    policy = PolicyConfig(name=method, checkpoint=checkpoint if method == "mappo" else None)
+    res = evaluate(policy, env, cfg, reward)
+    config = OmegaConf.to_container(
+        OmegaConf.structured({"env": env, "policy": policy, "eval": cfg})
+    )
+    obj = result_json(res, config)
+    obj.pop("per_trial")
+    obj["measured"] = measured
+    return obj
+
+
 def result_json(result: dict[str, Any], config: dict[str, Any]) -> dict[str, Any]:
     """The JSON results object (README schema): method, config, rows; then the throughput,
     the machine, and every trial (slot, index, outcome, times to goal)."""

@@ -106,6 +106,16 @@ def table1(
     return "\n".join(lines)
 
 
+def measured_lines(results: list[dict[str, Any]]) -> list[str]:
+    """One line per command that measured some of `results`, naming its rows' methods."""
+    lines = [r.get("measured") or f"Machine: {r.get('machine', '?')}." for r in results]
+    out = []
+    for line in dict.fromkeys(lines):
+        who = dict.fromkeys(r["method"] for r, x in zip(results, lines, strict=True) if x == line)
+        out.append(f"{line} Rows: {', '.join(who)}.")
+    return out
+
+
 def machine() -> str:
     """The machine a number was measured on, for results files."""
     import os
