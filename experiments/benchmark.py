@@ -23,6 +23,7 @@ import hydra
 from omegaconf import DictConfig, OmegaConf
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from giveway.cli import run_or_exit  # noqa: E402
 from giveway.config import (  # noqa: E402
     EnvConfig,
     EvaluationConfig,
@@ -42,7 +43,6 @@ from giveway.evaluation.tables import (  # noqa: E402
     write_json,
 )
 from giveway.policies.registry import METHODS  # noqa: E402
-from giveway.training.checkpoint import CheckpointError  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -57,11 +57,7 @@ def profiles(env: EnvConfig, noisy: bool) -> dict[str, EnvConfig]:
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="benchmark")
 def main(cfg: DictConfig) -> None:
-    try:
-        run(cfg)
-    except (ValueError, KeyError, TypeError, OSError, CheckpointError) as err:
-        print(f"error: {str(err).splitlines()[0]}", file=sys.stderr)
-        sys.exit(2)
+    run_or_exit(run, cfg)
 
 
 def run(cfg: DictConfig) -> None:

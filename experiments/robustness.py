@@ -23,6 +23,7 @@ from omegaconf import DictConfig, OmegaConf
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from giveway.analysis.robustness import plot_robustness, robustness_markdown  # noqa: E402
+from giveway.cli import run_or_exit  # noqa: E402
 from giveway.config import (  # noqa: E402
     EnvConfig,
     EvaluationConfig,
@@ -32,16 +33,11 @@ from giveway.config import (  # noqa: E402
 from giveway.evaluation.harness import measure  # noqa: E402
 from giveway.evaluation.tables import machine, measured_lines, write_json  # noqa: E402
 from giveway.policies.registry import METHODS  # noqa: E402
-from giveway.training.checkpoint import CheckpointError  # noqa: E402
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="robustness")
 def main(cfg: DictConfig) -> None:
-    try:
-        run(cfg)
-    except (ValueError, KeyError, TypeError, OSError, CheckpointError) as err:
-        print(f"error: {str(err).splitlines()[0]}", file=sys.stderr)
-        sys.exit(2)
+    run_or_exit(run, cfg)
 
 
 def variation_envs(base: DictConfig, variations: DictConfig) -> dict[str, EnvConfig]:
