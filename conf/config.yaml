@@ -18,6 +18,7 @@ resume: null            # path to a checkpoint.pt: continue that run
 resume_curriculum: true # false: keep the checkpoint's weights, start the curriculum as configured
 checkpoint_every: 10    # batches
 keep_milestones: true   # a resumable copy each time the slowest slot's k or gap steps: runs/.../milestones/
+keep_best: true         # a resumable copy as runs/.../best.pt at each periodic evaluation that matches or beats the best
 progress: true
 max_minutes: null       # stop (with a checkpoint) after this much wall-clock time
 
@@ -27,7 +28,10 @@ env:                    # training's own values (evaluation composes env without
 
 reward:
   delay: 1.0            # per second while a robot is still driving
-  collision_scale: 0.3  # extra delay fraction on each step touching an obstacle
+  # extra delay fraction on each step touching an obstacle. The SPEC's 0.3 leaves policies
+  # that scrape the gap's edges; 300 (30 per step) is the deviation the SPEC allows, with
+  # the 0.3 and 100 runs beside it in results/probes/README.md. Evaluation keeps 0.3
+  collision_scale: 300.0
   goal: 1000.0          # once, on arrival
   progress: 0.0         # optional shaping (an ablation, not the SPEC's main result): per metre of path progress
 

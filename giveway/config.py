@@ -153,6 +153,10 @@ class AlgoConfig:
     lmbda: float = 0.95
     clip_epsilon: float = 0.2
     entropy_coeff: float = 0.001
+    # the entropy weight once every slot's curricula are done (all at the target gap; from
+    # the start for `end_to_end`): passing 0.85 m untouched needs a narrower policy than
+    # learning to drive does. None keeps `entropy_coeff` throughout
+    entropy_coeff_at_target: float | None = None
     critic_coeff: float = 1.0
     max_grad_norm: float = 1.0
     target_kl: float | None = 0.05  # stop a batch's update once a minibatch's KL exceeds it
@@ -234,6 +238,8 @@ class TrainConfig:
     checkpoint_every: int = 10  # batches
     # also keep a copy each time the slowest slot's k or gap steps (run_dir/milestones/)
     keep_milestones: bool = True
+    # a resumable copy as best.pt whenever the periodic evaluation matches or beats its best
+    keep_best: bool = True
     progress: bool = True
     max_minutes: float | None = None  # stop (and checkpoint) after this wall-clock time
     env: EnvConfig = field(default_factory=EnvConfig)

@@ -18,7 +18,12 @@ def test_defaults_are_the_spec():
     c = cfg()
     assert c.env.layout == "tunnel" and c.env.tunnel_width == 4.5 and c.env.gap_width == 0.85
     assert c.env.noise.name == "train" and c.env.noise.dropout == 0.05
-    assert c.reward.delay == 1.0 and c.reward.collision_scale == 0.3 and c.reward.goal == 1000
+    assert c.reward.delay == 1.0 and c.reward.goal == 1000
+    # training's collision weight is the SPEC's allowed deviation (README); the evaluation's
+    # returns keep the SPEC's 0.3
+    assert c.reward.collision_scale == 300.0
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        assert compose("evaluate").reward.collision_scale == 0.3
     env = GiveWayEnv.from_config(c.env, c.reward, num_envs=2)
     assert env.cfg.noise.dropout == 0.05 and env.reward_cfg.goal == 1000.0
     env.close()

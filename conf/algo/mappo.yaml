@@ -1,5 +1,5 @@
 frames_per_batch: 4096   # env-steps a batch (each has num_robots robot-steps)
-total_frames: 3000000    # env-steps
+total_frames: 5000000    # env-steps (the ablations' common budget)
 epochs: 2
 minibatch_size: 2048     # robot-steps a gradient step
 lr: 1.0e-4
@@ -7,6 +7,7 @@ gamma: 0.99
 lmbda: 0.95
 clip_epsilon: 0.2
 entropy_coeff: 0.005
+entropy_coeff_at_target: null  # the entropy weight once every slot is at the target gap (null: entropy_coeff; 0.002 measured no gain)
 critic_coeff: 1.0
 max_grad_norm: 1.0
 lr_schedule: constant    # constant | kl_adaptive (lr follows the minibatch KL towards desired_kl)
@@ -16,7 +17,7 @@ lr_max: 1.0e-3
 target_kl: 0.05          # stop a batch's update once a minibatch's approximate KL exceeds this (null: off)
 reward_scale: 0.001     # rewards x this for the optimiser; logged returns stay in SPEC units
 value_norm: false       # RunningValueNorm inside MAPPOLoss
-team_reward: false      # optimiser reward = the robots' mean (a deviation from the SPEC's per-robot reward)
+team_reward: true       # optimiser reward = the robots' mean: the yielder shares the leader's arrival (a reported deviation; logs keep per-robot SPEC rewards)
 collector: single        # single | multi_sync
 workers: 2
 torch_threads: 2

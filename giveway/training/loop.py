@@ -81,6 +81,8 @@ def check(cfg: TrainConfig) -> None:
             "algo.epochs >= 1, algo.lr > 0 and algo.total_frames >= "
             "algo.frames_per_batch are required"
         )
+    if a.entropy_coeff < 0 or (a.entropy_coeff_at_target or 0.0) < 0:
+        raise ValueError("algo.entropy_coeff and algo.entropy_coeff_at_target must be >= 0")
     if a.lr_schedule not in LR_SCHEDULES:
         raise ValueError(
             f"algo.lr_schedule: unknown schedule {a.lr_schedule!r}; known: {list(LR_SCHEDULES)}"
@@ -277,7 +279,13 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
     all_hooks: list[Hook] = [curriculum, *hooks]
     local_env = _make_env(cfg, params[0], cfg.seed)
     learner = make_learner(cfg.model, cfg.algo, local_env.base_env)
-    counters = {"frames": 0, "batches": 0, "seconds": 0.0, "target_frames": None}
+    counters = {
+        "frames": 0,
+        "batches": 0,
+        "seconds": 0.0,
+        "target_frames": None,
+        "best_eval": None,  # the best periodic evaluation success so far (best.pt)
+    }
     if resume is not None:
         try:
             learner.loss.load_state_dict(resume["loss"])
@@ -361,6 +369,9 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
             for hook in all_hooks:
                 hook.on_batch_collected(batch)
             metrics = _batch_metrics(batch, curriculum)
+            if cfg.algo.entropy_coeff_at_target is not None and curriculum.done:
+                learner.loss.entropy_coeff = cfg.algo.entropy_coeff_at_target
+            metrics["train/entropy_coeff"] = float(learner.loss.entropy_coeff)
             metrics |= _update(learner, batch, cfg)
             if workers > 1:
                 collector.update_policy_weights_()
@@ -385,6 +396,12 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
                 if counters["target_frames"] is None and res["eval/success"] >= 95.0:
                     counters["target_frames"] = counters["frames"]
                     metrics["eval/target_reached_minutes"] = counters["seconds"] / 60
+                best = counters.get("best_eval")
+                if cfg.keep_best and (best is None or res["eval/success"] >= best):
+                    # ties keep the later, longer-trained policy; 32 episodes are a noisy
+                    # measure, so re-evaluate best.pt before shipping it
+                    counters["best_eval"] = res["eval/success"]
+                    checkpoint(run_dir / "best.pt")
             for name, value in metrics.items():
                 logger.log_scalar(name, value, step=counters["frames"])
             bar.update(batch.numel())

@@ -61,9 +61,11 @@ def test_each_curriculum_runs_end_to_end_and_writes_csv(tmp_path, name):
     assert gap == (2.0 if name in ("bootstrap_gap", "gap_only") else 0.85)
     ckpt = load_checkpoint(run_dir / "checkpoint.pt")
     assert ckpt["counters"]["frames"] == 256 and ckpt["curriculum"]["name"] == name
-    # 3 s episodes time out: 30 steps x 0.1 delay x 2 robots, plus wall contact at most 30 %
+    # 3 s episodes time out: 30 steps x 0.1 delay x 2 robots, plus collision_scale x that on
+    # the steps touching a wall; logged in SPEC units, not the optimiser's scaled ones
+    scale = ckpt["config"]["reward"]["collision_scale"]
     returns = [v for _, v in scalars(run_dir, "train/episode_return")]
-    assert returns and all(-6.0 * 1.3 - 1e-3 <= r <= -6.0 + 1e-3 for r in returns)  # SPEC units
+    assert returns and all(-6.0 * (1 + scale) - 1e-3 <= r <= -6.0 + 1e-3 for r in returns)
 
 
 # the paper's rule per slot, with a streak of one: the curriculum moves on every success
@@ -96,6 +98,19 @@ def test_resume_continues_counters_and_curriculum(tmp_path):
     assert all(b <= a for a, b in zip(k1, k2, strict=True))  # never restarts at k0
     frames = [s for s, _ in scalars(tmp_path, "frames")]
     assert frames[-4:] == [320, 384, 448, 512]
+
+
+def test_entropy_weight_switches_once_every_slot_is_at_the_target(tmp_path):
+    # end_to_end is at the target from the first batch; bootstrap_gap is not for 4 batches
+    train(cfg(tmp_path / "e2e", "curriculum=end_to_end", "algo.entropy_coeff_at_target=0.0"))
+    assert [v for _, v in scalars(tmp_path / "e2e", "train/entropy_coeff")] == [0.0] * 4
+    assert float(load_checkpoint(tmp_path / "e2e" / "checkpoint.pt")["loss"]["entropy_coeff"]) == 0
+    train(cfg(tmp_path / "bg", "algo.entropy_coeff=0.003", "algo.entropy_coeff_at_target=0.0"))
+    assert [v for _, v in scalars(tmp_path / "bg", "train/entropy_coeff")] == pytest.approx(
+        [0.003] * 4
+    )
+    with pytest.raises(ValueError, match="entropy_coeff_at_target"):
+        train(cfg(tmp_path / "bad", "algo.entropy_coeff_at_target=-0.1"))
 
 
 def test_resume_can_restart_the_curriculum_under_new_randomisation(tmp_path):
@@ -434,6 +449,24 @@ def test_a_run_records_its_command_and_ships_as_policy_csv_and_record(tmp_path):
     actor = load_policy(out / "p.pt", env)  # the shipped file is what policy=mappo reads
     assert actor(env.reset())["agents", "action"].shape == (2, 2, 2)
     env.close()
+    # the best periodic evaluation's policy instead of the last one
+    best = load_checkpoint(later / "best.pt")
+    argv = [str(run), str(later), "--checkpoint", "best.pt", "--results", str(out / "b")]
+    done = subprocess.run(
+        [sys.executable, os.path.join(ROOT, "experiments", "ship.py"), *argv]
+        + ["--policy", str(out / "b.pt")],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=120,
+    )
+    assert done.returncode == 0, done.stderr
+    record = json.loads((out / "b" / "bootstrap_gap.json").read_text())
+    assert record["checkpoint"] == "best.pt" and record["frames"] == best["counters"]["frames"]
+    assert record["best_eval"] == best["counters"]["best_eval"]
+    assert (
+        torch.load(out / "b.pt", weights_only=False)["meta"]["frames"] == best["counters"]["frames"]
+    )
 
 
 def test_shipping_a_run_without_checkpoint_is_one_error_line(tmp_path):
@@ -476,6 +509,9 @@ def test_milestones_keep_a_resumable_checkpoint_per_curriculum_step(tmp_path):
         "env.start_distance=1.5",
         "env.goal_distance=1.2",
         "env.episode_seconds=8.0",
+        # the SPEC's collision weight: the training default's large contact penalty moves
+        # the untrained policy off the prior's course within these few updates
+        "reward.collision_scale=0.3",
     ]
     rule = ["curriculum.scope=global", "curriculum.advance=consecutive", "curriculum.streak=1"]
     run_dir = train(cfg(tmp_path, *rule, *short, "algo.total_frames=1024"))
@@ -487,3 +523,24 @@ def test_milestones_keep_a_resumable_checkpoint_per_curriculum_step(tmp_path):
         assert path.name.startswith(f"k{k:.2f}_gap2.00") and k < 400.0
     off = train(cfg(tmp_path / "off", *rule, *short, "keep_milestones=false"))
     assert not (off / "milestones").exists()
+
+
+def test_best_checkpoint_follows_the_periodic_evaluation(tmp_path):
+    # the prior finishes these short one-robot episodes, so evaluations differ from 0 %
+    short = [
+        "env.num_robots=1",
+        "env.start_distance=1.5",
+        "env.goal_distance=1.2",
+        "env.episode_seconds=8.0",
+        "eval.gap_width=2.0",
+        "eval.every_batches=1",
+    ]
+    run_dir = train(cfg(tmp_path, *short))
+    evals = [v for _, v in scalars(run_dir, "eval/success")]
+    best = load_checkpoint(run_dir / "best.pt")
+    assert best["counters"]["best_eval"] == max(evals)
+    # the last evaluation that matched the best is the one kept (ties: the later policy)
+    last_best = max(i for i, v in enumerate(evals) if v == max(evals))
+    assert best["counters"]["batches"] == last_best + 1
+    off = train(cfg(tmp_path / "off", *short, "keep_best=false"))
+    assert not (off / "best.pt").exists()
