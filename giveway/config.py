@@ -138,6 +138,9 @@ class ModelConfig:
     # also feed the goal as distance and bearing (computed from the state's goal x, y):
     # steering towards it is then linear in the inputs
     goal_polar: bool = False
+    # the last N maps, oldest first (TorchRL `CatFrames` in training; the policy keeps its own
+    # window in evaluation): cells that drop out of one map are still in the one before
+    map_history: int = 1
 
 
 @dataclass

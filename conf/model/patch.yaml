@@ -7,3 +7,4 @@ tanh_loc: true           # bound the TanhNormal's pre-squash mean
 distribution: tanh_normal    # tanh_normal | normal (a Gaussian in action units, clipped by the env)
 critic_prior_weight: true  # the critic also reads the slot's bootstrap weight k/k0
 goal_polar: true         # the goal also as distance and bearing (cos, sin)
+map_history: 1            # the last N maps (CatFrames), oldest first: cells dropped from one map are in another

@@ -12,10 +12,11 @@ from pathlib import Path
 from typing import Any
 
 import torch
-from torchrl.modules import ProbabilisticActor
+from tensordict.nn import TensorDictModuleBase
 
 from giveway.config import ModelConfig, structured
 from giveway.env import MAP_SIZE, STATE_DIM, GiveWayEnv
+from giveway.policies.history import OCCUPANCY, WindowedPolicy
 from giveway.policies.models import make_actor
 from giveway.training.checkpoint import FORMAT as TRAIN_FORMAT
 from giveway.training.checkpoint import CheckpointError, load_checkpoint
@@ -53,8 +54,9 @@ def export_policy(checkpoint: str | Path, out: str | Path, **meta: Any) -> Path:
     return out
 
 
-def load_policy(path: str | Path, env: GiveWayEnv) -> ProbabilisticActor:
-    """The actor of `path`, built for `env`'s robots; refuses a policy trained on other
+def load_policy(path: str | Path, env: GiveWayEnv) -> TensorDictModuleBase:
+    """The actor of `path`, built for `env`'s robots (wrapped to keep its own window of
+    maps if it was trained with `model.map_history`); refuses a policy trained on other
     observation shapes, naming both."""
     state = _read(path)
     model = state["model"] if state["format"] == POLICY_FORMAT else state["config"]["model"]
@@ -68,15 +70,19 @@ def load_policy(path: str | Path, env: GiveWayEnv) -> ProbabilisticActor:
         raise CheckpointError(
             f"policy checkpoint {path} was trained on observations {obs}, this env gives {here}"
         )
-    actor = make_actor(
-        structured(ModelConfig, model, "model"), env.full_action_spec, env.num_robots
-    )
+    mcfg = structured(ModelConfig, model, "model")
+    actor = make_actor(mcfg, env.full_action_spec, env.num_robots)
     with torch.no_grad():  # materialise lazy shapes before loading
-        actor(env.fake_tensordict()[..., 0].clone() if env.batch_size else env.fake_tensordict())
+        fake = env.fake_tensordict()[..., 0].clone() if env.batch_size else env.fake_tensordict()
+        if mcfg.map_history > 1:
+            occ = fake.get(OCCUPANCY).unsqueeze(-3)
+            fake.set(OCCUPANCY, occ.repeat_interleave(mcfg.map_history, dim=-3))
+        actor(fake)
     try:
         actor.load_state_dict(state["actor"])
     except RuntimeError as err:
         raise CheckpointError(
             f"policy checkpoint {path} does not fit its model config: {str(err).splitlines()[0]}"
         ) from None
-    return actor.eval()
+    actor.eval()
+    return actor if mcfg.map_history == 1 else WindowedPolicy(actor, mcfg.map_history)

@@ -41,25 +41,27 @@ class PatchEmbedding(nn.Module):
     pooled away before the linear layer sees it.
     """
 
-    def __init__(self, channels: int = 32, patch: int = 8, map_size: int = 80) -> None:
+    def __init__(
+        self, channels: int = 32, patch: int = 8, map_size: int = 80, frames: int = 1
+    ) -> None:
         super().__init__()
-        self.patch, self.grid = patch, map_size // patch
-        self.embed = nn.Linear(patch * patch, channels)
+        self.patch, self.grid, self.frames = patch, map_size // patch, frames
+        self.embed = nn.Linear(frames * patch * patch, channels)
         self.out_features = self.grid * self.grid * channels
 
-    def forward(self, occ: torch.Tensor) -> torch.Tensor:  # [B, M, M] uint8
-        b, g, p = occ.shape[0], self.grid, self.patch
-        x = occ.reshape(b, g, p, g, p).permute(0, 1, 3, 2, 4).reshape(b, g * g, p * p)
+    def forward(self, occ: torch.Tensor) -> torch.Tensor:  # [B, H, M, M] uint8
+        b, h, g, p = occ.shape[0], self.frames, self.grid, self.patch
+        x = occ.reshape(b, h, g, p, g, p).permute(0, 2, 4, 1, 3, 5).reshape(b, g * g, h * p * p)
         return torch.relu(self.embed(x.to(torch.float32))).reshape(b, -1)
 
 
 class ConvStack(nn.Module):
     """Three 5 x 5 stride-2 convolutions (80 -> 40 -> 20 -> 10), the paper-like encoder."""
 
-    def __init__(self, map_size: int = 80) -> None:
+    def __init__(self, map_size: int = 80, frames: int = 1) -> None:
         super().__init__()
         self.net = nn.Sequential(
-            nn.Conv2d(1, 16, 5, stride=2, padding=2),
+            nn.Conv2d(frames, 16, 5, stride=2, padding=2),
             nn.ReLU(),
             nn.Conv2d(16, 32, 5, stride=2, padding=2),
             nn.ReLU(),
@@ -69,23 +71,33 @@ class ConvStack(nn.Module):
         )
         self.out_features = 32 * (map_size // 8) ** 2
 
-    def forward(self, occ: torch.Tensor) -> torch.Tensor:
-        return self.net(occ.unsqueeze(1).to(torch.float32))
+    def forward(self, occ: torch.Tensor) -> torch.Tensor:  # [B, H, M, M] uint8
+        return self.net(occ.to(torch.float32))
 
 
 class OccupancyEncoder(nn.Module):
-    """[..., 80, 80] uint8 occupancy -> [..., features] float."""
+    """[..., 80, 80] uint8 occupancy (or [..., H, 80, 80], the last `frames` maps) ->
+    [..., features] float."""
 
-    def __init__(self, kind: str = "patch", features: int = 64, map_size: int = 80) -> None:
+    def __init__(
+        self, kind: str = "patch", features: int = 64, map_size: int = 80, frames: int = 1
+    ) -> None:
         super().__init__()
         if kind not in ENCODERS:
             raise ValueError(f"model.encoder: unknown encoder {kind!r}; known: {list(ENCODERS)}")
-        self.body = PatchEmbedding(map_size=map_size) if kind == "patch" else ConvStack(map_size)
+        if frames < 1:
+            raise ValueError(f"model.map_history must be >= 1, got {frames}")
+        self.frames = frames
+        if kind == "patch":
+            self.body: nn.Module = PatchEmbedding(map_size=map_size, frames=frames)
+        else:
+            self.body = ConvStack(map_size, frames=frames)
         self.head = nn.Sequential(nn.Linear(self.body.out_features, features), nn.ReLU())
 
     def forward(self, occupancy: torch.Tensor) -> torch.Tensor:
-        lead = occupancy.shape[:-2]
-        x = occupancy.reshape(-1, *occupancy.shape[-2:])
+        map_dims = 2 if self.frames == 1 else 3  # one map, or a window of maps
+        lead = occupancy.shape[:-map_dims]
+        x = occupancy.reshape(-1, self.frames, *occupancy.shape[-2:])
         return self.head(self.body(x)).reshape(*lead, -1)
 
 
@@ -105,7 +117,7 @@ class AgentFeatures(nn.Module):
 
     def __init__(self, cfg: ModelConfig) -> None:
         super().__init__()
-        self.encoder = OccupancyEncoder(cfg.encoder, cfg.map_features)
+        self.encoder = OccupancyEncoder(cfg.encoder, cfg.map_features, frames=cfg.map_history)
         self.goal_polar = cfg.goal_polar
         self.register_buffer("scale", STATE_SCALE.clone())
 

@@ -26,6 +26,7 @@ from giveway.config import EnvConfig, EvalConfig, NoiseConfig, TrainConfig, repl
 from giveway.curricula import Curriculum, Hook, Slots, make_curriculum
 from giveway.env import GiveWayEnv, make_slot_params
 from giveway.evaluation.rollouts import run_episodes
+from giveway.policies.history import WindowedPolicy, map_history_transform
 from giveway.training.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from giveway.training.mappo import Learner, make_learner
 from giveway.training.provenance import provenance
@@ -106,7 +107,8 @@ def check(cfg: TrainConfig) -> None:
 
 def _make_env(cfg: TrainConfig, params: Any, seed: int) -> TransformedEnv:
     """The training env: episode returns summed in SPEC units (for the logs), then rewards
-    scaled for the optimiser (with a +1000 goal, raw values are too large for Adam's steps)."""
+    scaled for the optimiser (with a +1000 goal, raw values are too large for Adam's steps);
+    with `model.map_history`, the last maps stacked."""
     env = GiveWayEnv(config=cfg.env, reward=cfg.reward, seed=seed, slot_params=params, device=None)
     key = ("agents", "reward")
     transforms = [
@@ -115,6 +117,8 @@ def _make_env(cfg: TrainConfig, params: Any, seed: int) -> TransformedEnv:
     ]
     if cfg.algo.team_reward:
         transforms.append(UnaryTransform(in_keys=[key], out_keys=[key], fn=team_mean))
+    if cfg.model.map_history > 1:
+        transforms.append(map_history_transform(cfg.model.map_history))
     return TransformedEnv(env, Compose(*transforms))
 
 
@@ -278,7 +282,7 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
     curriculum = make_curriculum(cfg.curriculum, slots)
     all_hooks: list[Hook] = [curriculum, *hooks]
     local_env = _make_env(cfg, params[0], cfg.seed)
-    learner = make_learner(cfg.model, cfg.algo, local_env.base_env)
+    learner = make_learner(cfg.model, cfg.algo, local_env)
     counters = {
         "frames": 0,
         "batches": 0,
@@ -351,6 +355,11 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
             },
         )
 
+    def evaluated() -> Any:
+        """The actor as the evaluation runs it (on one map a step, keeping its own window)."""
+        h = cfg.model.map_history
+        return learner.actor if h == 1 else WindowedPolicy(learner.actor, h)
+
     total = cfg.algo.total_frames
     bar = tqdm(
         total=total,
@@ -389,7 +398,7 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
                 "frames": counters["frames"],
             }
             if counters["batches"] % cfg.eval.every_batches == 0:
-                res = run_episodes(eval_env, learner.actor, cfg.eval.episodes).as_dict("eval/")
+                res = run_episodes(eval_env, evaluated(), cfg.eval.episodes).as_dict("eval/")
                 metrics |= res
                 for hook in all_hooks:
                     hook.on_evaluation_end(res)

@@ -10,12 +10,12 @@ from dataclasses import dataclass
 import torch
 from torchrl.data import LazyTensorStorage, ReplayBuffer
 from torchrl.data.replay_buffers.samplers import SamplerWithoutReplacement
+from torchrl.envs import EnvBase
 from torchrl.modules import RunningValueNorm
 from torchrl.objectives import ValueEstimators
 from torchrl.objectives.multiagent import MAPPOLoss
 
 from giveway.config import AlgoConfig, ModelConfig
-from giveway.env import GiveWayEnv
 from giveway.policies.models import make_actor, make_critic
 
 
@@ -28,7 +28,9 @@ class Learner:
     buffer: ReplayBuffer
 
 
-def make_learner(model: ModelConfig, algo: AlgoConfig, env: GiveWayEnv) -> Learner:
+def make_learner(model: ModelConfig, algo: AlgoConfig, env: EnvBase) -> Learner:
+    """The networks, loss, optimiser and buffer for `env` (a `GiveWayEnv`, or the training's
+    transformed one: its specs are what the networks are built for)."""
     actor = make_actor(model, env.full_action_spec, env.num_robots)
     critic = make_critic(model, env.num_robots)
     with torch.no_grad():  # materialise lazy shapes with one fake step

@@ -405,6 +405,36 @@ def test_critic_can_read_the_bootstrap_weight(tmp_path):
     env.close()
 
 
+def test_map_history_trains_on_stacked_maps_and_evaluates_with_its_own_window(tmp_path):
+    """model.map_history=3: the collected batch holds [.., R, 3, 80, 80] maps (CatFrames),
+    the periodic evaluation runs, and the shipped actor keeps its own window on a plain env."""
+    from giveway.config import EnvConfig, EvaluationConfig, PolicyConfig
+    from giveway.curricula import Hook
+    from giveway.evaluation.harness import evaluate
+    from giveway.policies.history import WindowedPolicy
+    from giveway.policies.learned import export_policy
+
+    seen = []
+
+    class Shapes(Hook):
+        def on_batch_collected(self, batch):
+            seen.append(tuple(batch["agents", "observation", "occupancy"].shape[-3:]))
+
+    run_dir = train(cfg(tmp_path, "model.map_history=3"), hooks=[Shapes()])
+    assert seen and set(seen) == {(3, 80, 80)}
+    assert scalars(run_dir, "eval/success")
+    export_policy(run_dir / "checkpoint.pt", tmp_path / "p.pt")
+    env = GiveWayEnv(num_envs=2, num_robots=2, privileged_info=True)
+    assert isinstance(load_policy(tmp_path / "p.pt", env), WindowedPolicy)
+    env.close()
+    res = evaluate(
+        PolicyConfig(name="mappo", checkpoint=str(tmp_path / "p.pt")),
+        EnvConfig(episode_seconds=3.0),
+        EvaluationConfig(gaps=[1.5], trials=2, num_envs=2, progress=False),
+    )
+    assert res["rows"][0]["trials"] == 2
+
+
 def test_a_run_records_its_command_and_ships_as_policy_csv_and_record(tmp_path):
     run = tmp_path / "run"
     train(cfg(run), command="python experiments/train.py tiny")

@@ -1,0 +1,76 @@
+"""A short history of maps for the learned networks (`model.map_history`).
+
+A memoryless policy reacts to every cell that drops out of one map (the `noisy` profile
+drops 15 % of them each step); the last N maps together still hold it. In training the
+window is TorchRL's `CatFrames` on the env (so the collected batch, and with it the PPO
+loss and the critic, see the stacked maps); in evaluation the policy keeps the same window
+itself (`WindowedPolicy`), so every evaluated env and harness stays as it is.
+
+Both give ``("agents", "observation", "occupancy")`` as [..., R, N, 80, 80], oldest first,
+and fill a slot's window with its first map when its episode starts (CatFrames' "same"
+padding).
+"""
+
+from __future__ import annotations
+
+import torch
+from tensordict import TensorDictBase
+from tensordict.nn import TensorDictModuleBase
+from torchrl.envs import CatFrames, Compose, UnsqueezeTransform
+
+OCCUPANCY = ("agents", "observation", "occupancy")
+
+
+def map_history_transform(frames: int) -> Compose:
+    """Env transforms giving the last `frames` maps: [..., 80, 80] -> [..., frames, 80, 80]."""
+    if frames < 2:
+        raise ValueError(f"a map history needs at least 2 frames, got {frames}")
+    return Compose(
+        UnsqueezeTransform(dim=-3, in_keys=[OCCUPANCY], out_keys=[OCCUPANCY]),
+        # the env resets whole slots: the root "_reset" / "done" (the "agents" ones follow)
+        CatFrames(
+            N=frames,
+            dim=-3,
+            in_keys=[OCCUPANCY],
+            padding="same",
+            reset_key="_reset",
+            done_key="done",
+        ),
+    )
+
+
+class WindowedPolicy(TensorDictModuleBase):
+    """`policy` (trained on `map_history_transform`'s window) for envs that give one map: it
+    keeps the window itself and hands `policy` a shallow copy holding it, so the env's own
+    entries keep their shapes. A slot whose ``("info", "time")`` is 0 has just started an
+    episode (evaluation envs carry the privileged ``info``): its window restarts from that
+    map."""
+
+    def __init__(self, policy: TensorDictModuleBase, frames: int) -> None:
+        super().__init__()
+        if frames < 2:
+            raise ValueError(f"a map history needs at least 2 frames, got {frames}")
+        self.policy, self.frames = policy, frames
+        self.in_keys = [*policy.in_keys, ("info", "time")]
+        self.out_keys = list(policy.out_keys)
+        self.window: torch.Tensor | None = None
+
+    def forward(self, td: TensorDictBase) -> TensorDictBase:
+        if ("info", "time") not in td.keys(include_nested=True):
+            raise KeyError(
+                "a policy with a map history reads ('info', 'time') to see episodes start: "
+                "build the env with privileged_info=true"
+            )
+        occ = td.get(OCCUPANCY).unsqueeze(-3)  # [E, R, 1, M, M]
+        fresh = td.get(("info", "time")).reshape(-1) <= 1e-6  # [E]
+        if self.window is None or self.window.shape[:2] != occ.shape[:2]:
+            self.window = occ.repeat_interleave(self.frames, dim=-3)
+        else:
+            self.window = torch.cat([self.window[:, :, 1:], occ], dim=-3)
+            self.window[fresh] = occ[fresh]  # broadcast over the window
+        view = td.copy()
+        view.set(OCCUPANCY, self.window)
+        view = self.policy(view)
+        for key in self.out_keys:
+            td.set(key, view.get(key))
+        return td
