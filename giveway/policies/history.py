@@ -13,6 +13,8 @@ padding).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import torch
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase
@@ -21,10 +23,14 @@ from torchrl.envs import CatFrames, Compose, UnsqueezeTransform
 OCCUPANCY = ("agents", "observation", "occupancy")
 
 
-def map_history_transform(frames: int) -> Compose:
-    """Env transforms giving the last `frames` maps: [..., 80, 80] -> [..., frames, 80, 80]."""
+def _check_frames(frames: int) -> None:
     if frames < 2:
         raise ValueError(f"a map history needs at least 2 frames, got {frames}")
+
+
+def map_history_transform(frames: int) -> Compose:
+    """Env transforms giving the last `frames` maps: [..., 80, 80] -> [..., frames, 80, 80]."""
+    _check_frames(frames)
     return Compose(
         UnsqueezeTransform(dim=-3, in_keys=[OCCUPANCY], out_keys=[OCCUPANCY]),
         # the env resets whole slots: the root "_reset" / "done" (the "agents" ones follow)
@@ -48,8 +54,7 @@ class WindowedPolicy(TensorDictModuleBase):
 
     def __init__(self, policy: TensorDictModuleBase, frames: int) -> None:
         super().__init__()
-        if frames < 2:
-            raise ValueError(f"a map history needs at least 2 frames, got {frames}")
+        _check_frames(frames)
         self.policy, self.frames = policy, frames
         self.in_keys = [*policy.in_keys, ("info", "time")]
         self.out_keys = list(policy.out_keys)
@@ -74,3 +79,30 @@ class WindowedPolicy(TensorDictModuleBase):
         for key in self.out_keys:
             td.set(key, view.get(key))
         return td
+
+
+def widen_history(
+    state: Mapping[str, torch.Tensor], like: Mapping[str, torch.Tensor], frames: int
+) -> dict[str, torch.Tensor]:
+    """A one-map network's weights (`state`) for the `frames`-map network `like`: each first
+    layer's newest-map weights are the old ones and the older maps' are zero, so the widened
+    network acts exactly as the old one until training gives the older maps a say (`resume`
+    of a one-map checkpoint with `model.map_history=N`). Patch layout: [out, frames * 64],
+    newest last; convolution: [out, frames, 5, 5]."""
+    _check_frames(frames)
+    out = dict(state)
+    for name, new in like.items():
+        old = state.get(name)
+        if old is None or old.shape == new.shape:
+            continue
+        if new.dim() not in (2, 4) or new.shape[1] != frames * old.shape[1]:
+            raise ValueError(
+                f"{name}: {tuple(old.shape)} cannot widen to {tuple(new.shape)} ({frames} maps)"
+            )
+        wide = torch.zeros_like(new)
+        if new.dim() == 2:  # a patch embedding
+            wide.view(new.shape[0], frames, old.shape[1])[:, -1] = old
+        else:  # a convolution's input channels
+            wide[:, -old.shape[1] :] = old
+        out[name] = wide
+    return out

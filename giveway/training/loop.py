@@ -26,7 +26,7 @@ from giveway.config import EnvConfig, EvalConfig, NoiseConfig, TrainConfig, repl
 from giveway.curricula import Curriculum, Hook, Slots, make_curriculum
 from giveway.env import GiveWayEnv, make_slot_params
 from giveway.evaluation.rollouts import run_episodes
-from giveway.policies.history import WindowedPolicy, map_history_transform
+from giveway.policies.history import WindowedPolicy, map_history_transform, widen_history
 from giveway.training.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from giveway.training.mappo import Learner, make_learner
 from giveway.training.provenance import provenance
@@ -292,8 +292,17 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
     }
     if resume is not None:
         try:
-            learner.loss.load_state_dict(resume["loss"])
-            learner.optimizer.load_state_dict(resume["optimizer"])
+            was = resume["config"]["model"].get("map_history", 1)
+            now = cfg.model.map_history
+            if was == now:
+                learner.loss.load_state_dict(resume["loss"])
+                learner.optimizer.load_state_dict(resume["optimizer"])
+            elif was == 1:  # a one-map run continued with a history: Adam starts afresh
+                like = learner.loss.state_dict()
+                learner.loss.load_state_dict(widen_history(resume["loss"], like, now))
+                print(f"resume: widened the one-map networks to {now} maps; new optimizer")
+            else:
+                raise ValueError(f"model.map_history {was} -> {now}: only 1 -> N widens")
             if cfg.resume_curriculum:
                 curriculum.load_state_dict(resume["curriculum"])
             for i, hook in enumerate(hooks):
@@ -405,7 +414,7 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
                 if counters["target_frames"] is None and res["eval/success"] >= 95.0:
                     counters["target_frames"] = counters["frames"]
                     metrics["eval/target_reached_minutes"] = counters["seconds"] / 60
-                best = counters.get("best_eval")
+                best = counters["best_eval"]
                 if cfg.keep_best and (best is None or res["eval/success"] >= best):
                     # ties keep the later, longer-trained policy; 32 episodes are a noisy
                     # measure, so re-evaluate best.pt before shipping it

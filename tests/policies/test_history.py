@@ -86,3 +86,32 @@ def test_one_frame_encoder_is_the_windowed_one_with_zero_weights_on_older_maps()
         assert three(occ).shape == (4, 2, 64)
     with pytest.raises(ValueError, match="map_history"):
         OccupancyEncoder(frames=0)
+
+
+@pytest.mark.parametrize("encoder", ["patch", "conv"])
+def test_a_widened_one_map_learner_acts_as_before_on_a_window(encoder):
+    """`widen_history`: a one-map run's networks, widened to 3 maps, give the same actions
+    and values on a window as the old ones on its newest map (so a resumed run starts from
+    the old policy); an impossible widening names the layer."""
+    from giveway.config import AlgoConfig
+    from giveway.policies.history import widen_history
+    from giveway.training.mappo import make_learner
+
+    torch.manual_seed(0)
+    model = ModelConfig(encoder=encoder)
+    plain = _env(num_envs=2)
+    windowed = TransformedEnv(_env(num_envs=2), map_history_transform(3))
+    one = make_learner(model, AlgoConfig(), plain)
+    three = make_learner(ModelConfig(encoder=encoder, map_history=3), AlgoConfig(), windowed)
+    three.loss.load_state_dict(widen_history(one.loss.state_dict(), three.loss.state_dict(), 3))
+    td = windowed.rollout(4, break_when_any_done=False)[..., -1]
+    newest = td.clone().set(OCCUPANCY, td[OCCUPANCY][..., -1, :, :])
+    a3 = three.actor(td.clone())
+    a1 = one.actor(newest.clone())
+    assert torch.allclose(a3["agents", "loc"], a1["agents", "loc"], atol=1e-5)
+    v3, v1 = three.loss.critic_network(td.clone()), one.loss.critic_network(newest.clone())
+    assert torch.allclose(v3["agents", "state_value"], v1["agents", "state_value"], atol=1e-5)
+    with pytest.raises(ValueError, match="cannot widen"):
+        widen_history(one.loss.state_dict(), three.loss.state_dict(), 2)
+    plain.close()
+    windowed.close()

@@ -574,3 +574,21 @@ def test_best_checkpoint_follows_the_periodic_evaluation(tmp_path):
     assert best["counters"]["batches"] == last_best + 1
     off = train(cfg(tmp_path / "off", *short, "keep_best=false"))
     assert not (off / "best.pt").exists()
+
+
+def test_a_one_map_run_resumes_with_a_map_history_and_not_back(tmp_path):
+    """`resume=<one-map checkpoint> model.map_history=3` widens the networks and trains on;
+    a history run cannot be continued with fewer maps."""
+    one = train(cfg(tmp_path / "one"))
+    more = cfg(
+        tmp_path / "three",
+        f"resume={one / 'checkpoint.pt'}",
+        "model.map_history=3",
+        "algo.total_frames=512",
+    )
+    three = train(more)
+    ck = load_checkpoint(three / "checkpoint.pt")
+    assert ck["config"]["model"]["map_history"] == 3 and ck["counters"]["frames"] == 512
+    back = cfg(tmp_path / "back", f"resume={three / 'checkpoint.pt'}", "algo.total_frames=768")
+    with pytest.raises(CheckpointError, match="only 1 -> N"):
+        train(back)
