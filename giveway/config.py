@@ -61,6 +61,9 @@ class EnvConfig:
     heading_noise: float = 0.0
     goal_distance: float = 4.0
     goal_distance_spread: float = 0.0
+    # training robustness: each episode draws the randomisation above (layout mix, spreads,
+    # heading noise) with this probability, else it is the nominal layout and starts
+    randomised_fraction: float = 1.0
     goal_radius: float = 0.5
     goal_min_separation: float = 1.5  # our choice: goals this far apart laterally (clamped)
     corridor_margin: float = 3.0  # end walls this far behind the starts and past the goals

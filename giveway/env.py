@@ -173,6 +173,10 @@ class GiveWayEnv(EnvBase):
             raise ValueError(
                 f"env.noise.pose_std must be [metres, radians] >= 0, got {list(n.pose_std)}"
             )
+        if not 0.0 <= cfg.randomised_fraction <= 1.0:
+            raise ValueError(
+                f"env.randomised_fraction must be in [0, 1], got {cfg.randomised_fraction}"
+            )
         if not 0.0 <= n.episode_fraction <= 1.0:
             raise ValueError(
                 f"env.noise.episode_fraction must be in [0, 1], got {n.episode_fraction}"
@@ -361,7 +365,10 @@ class GiveWayEnv(EnvBase):
     def _reset_world(self, e: int) -> None:
         cfg = self.cfg
         rng = self._episode_rng[e]
-        scene = self._scene_for(e, rng)
+        randomised = True
+        if cfg.randomised_fraction < 1.0:  # the noise stream, as for `noise.episode_fraction`
+            randomised = bool(self._noise_rng[e].random() < cfg.randomised_fraction)
+        scene = self._scene_for(e, rng if randomised else None)
         if scene != self.scenes[e]:
             self.world.set_scene(e, scene)
             self.mapper.draw_scene(e, scene, road_outer=8.0)
@@ -371,10 +378,10 @@ class GiveWayEnv(EnvBase):
             rng,
             num_robots=self.num_robots,
             corridor_width=scene.corridor_width,
-            start_distance=_spread(rng, cfg.start_distance, cfg.start_distance_spread),
+            start_distance=_spread(rng, cfg.start_distance, cfg.start_distance_spread * randomised),
             separation=tuple(cfg.start_separation),
-            heading_noise=cfg.heading_noise,
-            goal_distance=_spread(rng, cfg.goal_distance, cfg.goal_distance_spread),
+            heading_noise=cfg.heading_noise * randomised,
+            goal_distance=_spread(rng, cfg.goal_distance, cfg.goal_distance_spread * randomised),
             goal_min_separation=cfg.goal_min_separation,
         )
         self.prior.reset(e, rng, poses[:, 1])

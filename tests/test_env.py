@@ -321,6 +321,40 @@ def test_layout_mix_and_corridor_spread_draw_per_episode():
     assert drawn == scenes()  # the same seed, the same scenes
 
 
+def test_randomised_fraction_mixes_nominal_and_randomised_episodes():
+    """`env.randomised_fraction`: with 0.5 about half the episodes are drawn with the spreads,
+    the others are the nominal scene and starts; 0 gives only nominal ones."""
+
+    def draws(fraction, seed=0):
+        env = GiveWayEnv(
+            num_envs=4,
+            num_robots=2,
+            seed=seed,
+            gap_offset_spread=0.5,
+            start_distance_spread=1.0,
+            heading_noise=0.2,
+            layout_mix=["tunnel", "road"],
+            randomised_fraction=fraction,
+        )
+        out = []
+        for _ in range(8):
+            info = env.reset()["agents", "info"]
+            for e, scene in enumerate(env.scenes):
+                nominal = scene.layout == "tunnel" and scene.gap_offset == 0.0
+                nominal = nominal and bool((info["pose"][e, :, 0] == -4.0).all())
+                nominal = nominal and bool((info["pose"][e, :, 2] == 0.0).all())
+                out.append(nominal)
+        env.close()
+        return out
+
+    assert all(draws(0.0)) and not any(draws(1.0))
+    mixed = draws(0.5)
+    assert 8 <= sum(mixed) <= 24  # of 32 episodes
+    assert mixed == draws(0.5)  # the same seed, the same mix
+    with pytest.raises(ValueError, match=r"env\.randomised_fraction"):
+        GiveWayEnv(num_envs=1, randomised_fraction=1.5)
+
+
 NOISY = {
     "dropout": 0.15,
     "false_positive": 0.005,
