@@ -21,6 +21,7 @@ start_separation: [1.0, 3.0]
 heading_noise: 0.0
 goal_distance: 4.0
 goal_distance_spread: 0.0   # per episode: goal distance uniform +-this (training robustness)
+randomised_fraction: 1.0  # the share of episodes drawn with the randomisation above (else nominal)
 goal_radius: 0.5
 goal_min_separation: 1.5
 corridor_margin: 3.0
