@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 import torch
 from omegaconf import OmegaConf
+from torchrl._utils import logger as torchrl_logger
 from torchrl.collectors import Collector, MultiSyncCollector
 from torchrl.envs import Compose, RewardScaling, RewardSum, TransformedEnv, UnaryTransform
 from torchrl.record.loggers import Logger, get_logger
@@ -300,7 +301,9 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
             elif was == 1:  # a one-map run continued with a history: Adam starts afresh
                 like = learner.loss.state_dict()
                 learner.loss.load_state_dict(widen_history(resume["loss"], like, now))
-                print(f"resume: widened the one-map networks to {now} maps; new optimizer")
+                torchrl_logger.info(
+                    f"resume: widened the one-map networks to {now} maps; new optimizer"
+                )
             else:
                 raise ValueError(f"model.map_history {was} -> {now}: only 1 -> N widens")
             if cfg.resume_curriculum:
