@@ -201,6 +201,18 @@ class GapScheduleConfig:
 
 
 @dataclass
+class RandomisationScheduleConfig:
+    """Our addition, off by default: once the gap is at its target, the share of the
+    training randomisation (`env.*_spread`, `env.heading_noise`, `env.layout_mix`) rises from
+    `start` by `step` each time the curriculum's rule fires on clean successes (goal, no
+    contact of any kind), so a policy widens its geometry without losing the narrow gap."""
+
+    enabled: bool = False
+    start: float = 0.0
+    step: float = 0.1
+
+
+@dataclass
 class CurriculumConfig:
     """The MA_bootstrap and gap curricula (SPEC section 5, `conf/curriculum/`)."""
 
@@ -212,6 +224,7 @@ class CurriculumConfig:
     window_rate: float = 0.8
     bootstrap: BootstrapConfig = field(default_factory=BootstrapConfig)
     gap: GapScheduleConfig = field(default_factory=GapScheduleConfig)
+    randomisation: RandomisationScheduleConfig = field(default_factory=RandomisationScheduleConfig)
 
 
 @dataclass

@@ -67,6 +67,9 @@ def make_slot_params(num_envs: int, cfg: EnvConfig) -> TensorDict:
             ),
             # MA_bootstrap mixing weight k / k0: executed = clip(a_policy + weight * a_prior)
             "bootstrap_weight": torch.zeros(num_envs, dtype=torch.float64),
+            # the share of the training randomisation's spreads an episode draws (1: all of
+            # them); the randomisation curriculum raises it from 0
+            "randomisation": torch.ones(num_envs, dtype=torch.float64),
         },
         batch_size=[num_envs],
     )
@@ -331,27 +334,31 @@ class GiveWayEnv(EnvBase):
         """The corridor widths (before any spread) of every layout an episode may draw."""
         return [cfg.width_of(name) for name in cfg.layout_mix or [cfg.layout]]
 
-    def _scene_for(self, e: int, rng: np.random.Generator | None = None) -> Scene:
+    def _scene_for(
+        self, e: int, rng: np.random.Generator | None = None, scale: float = 1.0
+    ) -> Scene:
         """Slot e's scene. With an `rng`, the training randomisation: the layout from
         `env.layout_mix`, the corridor width +-`env.corridor_width_spread` (never narrower than
         the gap + 0.2 m), the gap centre +-`env.gap_offset_spread` around the slot's offset,
         clamped to leave 0.05 m of wall at each side. Each is drawn only when it is on, so the
-        episodes of a seed do not change when it is off."""
+        episodes of a seed do not change when it is off. `scale` < 1 (the slot's
+        `randomisation`) shrinks the spreads and keeps `env.layout` with probability 1 - scale,
+        drawn on the noise stream."""
         p = self.slot_params
         cfg = self.cfg
         width, offset = float(p["gap_width"][e]), float(p["gap_offset"][e])
         layout, corridor = cfg.layout, cfg.corridor_width
         if rng is not None and cfg.layout_mix:
-            layout = cfg.layout_mix[int(rng.integers(len(cfg.layout_mix)))]
-            corridor = cfg.width_of(layout)
+            drawn = cfg.layout_mix[int(rng.integers(len(cfg.layout_mix)))]
+            if scale >= 1.0 or self._noise_rng[e].random() < scale:
+                layout, corridor = drawn, cfg.width_of(drawn)
         if rng is not None and cfg.corridor_width_spread > 0:
-            corridor += rng.uniform(-1, 1) * cfg.corridor_width_spread
+            corridor += rng.uniform(-1, 1) * cfg.corridor_width_spread * scale
             corridor = max(corridor, width + 0.2 + 2 * abs(offset))
         if cfg.gap_offset_spread > 0 and rng is not None:
             reach = max(corridor / 2 - width / 2 - 0.05, 0.0)
-            offset = float(
-                np.clip(offset + rng.uniform(-1, 1) * cfg.gap_offset_spread, -reach, reach)
-            )
+            shift = rng.uniform(-1, 1) * cfg.gap_offset_spread * scale
+            offset = float(np.clip(offset + shift, -reach, reach))
         return Scene(
             layout,
             corridor,
@@ -368,7 +375,8 @@ class GiveWayEnv(EnvBase):
         randomised = True
         if cfg.randomised_fraction < 1.0:  # the noise stream, as for `noise.episode_fraction`
             randomised = bool(self._noise_rng[e].random() < cfg.randomised_fraction)
-        scene = self._scene_for(e, rng if randomised else None)
+        scale = float(self.slot_params["randomisation"][e]) * randomised
+        scene = self._scene_for(e, rng if randomised else None, scale)
         if scene != self.scenes[e]:
             self.world.set_scene(e, scene)
             self.mapper.draw_scene(e, scene, road_outer=8.0)
@@ -378,10 +386,10 @@ class GiveWayEnv(EnvBase):
             rng,
             num_robots=self.num_robots,
             corridor_width=scene.corridor_width,
-            start_distance=_spread(rng, cfg.start_distance, cfg.start_distance_spread * randomised),
+            start_distance=_spread(rng, cfg.start_distance, cfg.start_distance_spread * scale),
             separation=tuple(cfg.start_separation),
-            heading_noise=cfg.heading_noise * randomised,
-            goal_distance=_spread(rng, cfg.goal_distance, cfg.goal_distance_spread * randomised),
+            heading_noise=cfg.heading_noise * scale,
+            goal_distance=_spread(rng, cfg.goal_distance, cfg.goal_distance_spread * scale),
             goal_min_separation=cfg.goal_min_separation,
         )
         self.prior.reset(e, rng, poses[:, 1])
@@ -590,9 +598,9 @@ class GiveWayEnv(EnvBase):
 
     # --- parameters, rendering, lifecycle ------------------------------------------------
     def set_slot_params(self, slots: Any = slice(None), **values: float) -> None:
-        """Write per-slot parameters: ``gap_width``, ``gap_offset``, ``dropout`` and
-        ``false_positive`` apply at each slot's next reset, ``bootstrap_weight`` from the next
-        step."""
+        """Write per-slot parameters: ``gap_width``, ``gap_offset``, ``dropout``,
+        ``false_positive`` and ``randomisation`` (in [0, 1]) apply at each slot's next reset,
+        ``bootstrap_weight`` from the next step."""
         unknown = set(values) - set(self.slot_params.keys())
         if unknown:
             raise KeyError(
@@ -607,6 +615,11 @@ class GiveWayEnv(EnvBase):
                 new["gap_width"].tolist(), new["gap_offset"].tolist(), strict=True
             ):
                 self._check_gap(self.cfg, width, offset)
+        scale = new["randomisation"]
+        if "randomisation" in values and not bool(((scale >= 0) & (scale <= 1)).all()):
+            raise ValueError(
+                f"slot parameter randomisation must be in [0, 1], got {values['randomisation']}"
+            )
         for name in values:
             self.slot_params[name].copy_(new[name])
 

@@ -355,6 +355,53 @@ def test_randomised_fraction_mixes_nominal_and_randomised_episodes():
         GiveWayEnv(num_envs=1, randomised_fraction=1.5)
 
 
+def test_randomisation_slot_parameter_scales_the_spreads():
+    """The `randomisation` slot parameter (the randomisation curriculum's output): 0 draws
+    the nominal scene and starts, 1 (the default) the env's spreads in full, 0.3 a layout
+    from the mix about 0.3 of the time and at most 0.3 of each spread."""
+
+    def draws(scale, episodes=10):
+        env = GiveWayEnv(
+            num_envs=4,
+            num_robots=2,
+            seed=1,
+            gap_offset_spread=0.5,
+            start_distance_spread=1.0,
+            heading_noise=0.2,
+            layout_mix=["road"],
+        )
+        if scale is not None:
+            env.set_slot_params(randomisation=scale)
+        out = []
+        for _ in range(episodes):
+            info = env.reset()["agents", "info"]
+            for e, scene in enumerate(env.scenes):
+                pose = info["pose"][e]
+                out.append(
+                    (
+                        scene.layout,
+                        scene.gap_offset,
+                        float(pose[:, 0].min()),
+                        float(pose[:, 2].abs().max()),
+                    )
+                )
+        env.close()
+        return out
+
+    nominal = draws(0.0)
+    assert {d[0] for d in nominal} == {"tunnel"} and {d[1] for d in nominal} == {0.0}
+    assert all(d[2] == -4.0 and d[3] == 0.0 for d in nominal)
+    assert draws(1.0) == draws(None)  # the default is the full randomisation
+    assert {d[0] for d in draws(1.0)} == {"road"}
+    part = draws(0.3)
+    roads = sum(d[0] == "road" for d in part)
+    assert 2 <= roads <= 25  # of 40
+    assert max(abs(d[1]) for d in part) <= 0.15 + 1e-9 and any(d[1] != 0.0 for d in part)
+    assert all(-4.3 - 1e-6 <= d[2] and d[3] <= 0.06 + 1e-6 for d in part)
+    with pytest.raises(ValueError, match="randomisation"):
+        GiveWayEnv(num_envs=1).set_slot_params(randomisation=1.5)
+
+
 NOISY = {
     "dropout": 0.15,
     "false_positive": 0.005,

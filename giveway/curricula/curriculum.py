@@ -1,6 +1,7 @@
-"""The two curricula as one collector hook: every finished episode goes, in the order it
+"""The curricula as one collector hook: every finished episode goes, in the order it
 finished, to its unit's bootstrap hook while that bootstrap runs, else to its gap hook, so a
-unit whose bootstrap ends on an episode starts its gap curriculum with the next one.
+unit whose bootstrap ends on an episode starts its gap curriculum with the next one; at the
+target gap, to the randomisation curriculum (ours, off by default).
 
 Ablations (`conf/curriculum/`): `bootstrap_gap` (both), `gap_only`, `bootstrap_only` (gap
 fixed at the target), `end_to_end` (neither).
@@ -19,6 +20,7 @@ from giveway.curricula.counter import SuccessCounter
 from giveway.curricula.episodes import Episode, finished_episodes
 from giveway.curricula.gap import GapHook
 from giveway.curricula.hooks import Hook
+from giveway.curricula.randomisation import RandomisationHook
 from giveway.curricula.slots import Slots
 
 SCOPES = ("per_env", "global")
@@ -38,6 +40,7 @@ class Curriculum(Hook):
 
         self.bootstrap = BootstrapHook(cfg.bootstrap, slots, self.units, counter())
         self.gap = GapHook(cfg.gap, slots, self.units, counter())
+        self.randomisation = RandomisationHook(cfg.randomisation, slots, self.units, counter())
         self.episodes: list[Episode] = []  # those of the last batch, for the loop's metrics
         self.total_episodes = 0
 
@@ -50,12 +53,15 @@ class Curriculum(Hook):
             self.on_episode(ep)
 
     def on_episode(self, ep: Episode) -> None:
-        """One finished episode: to the bootstrap while it runs, else to the gap curriculum."""
+        """One finished episode: to the bootstrap while it runs, else to the gap curriculum,
+        then to the randomisation curriculum."""
         u = self.unit(ep.slot)
         if self.bootstrap.active[u]:
             self.bootstrap.on_episode(u, ep)
-        else:
+        elif not self.gap.at_target[u]:
             self.gap.on_episode(u, ep)
+        else:
+            self.randomisation.on_episode(u, ep)
         self.total_episodes += 1
 
     @property
@@ -81,6 +87,7 @@ class Curriculum(Hook):
             "curriculum/C_mean": float(c.mean()),
             "curriculum/C_max": float(c.max()),
             "curriculum/phase_min": float(phase.min()),
+            "curriculum/randomisation_mean": float(self.randomisation.scale.mean()),
             "curriculum/phase_mean": float(phase.mean()),
         }
         for i, name in enumerate(PHASES):
@@ -94,6 +101,7 @@ class Curriculum(Hook):
             "units": self.units,
             "bootstrap": self.bootstrap.state_dict(),
             "gap": self.gap.state_dict(),
+            "randomisation": self.randomisation.state_dict(),
             "total_episodes": self.total_episodes,
         }
 
@@ -105,6 +113,8 @@ class Curriculum(Hook):
             )
         self.bootstrap.load_state_dict(state["bootstrap"])
         self.gap.load_state_dict(state["gap"])
+        if "randomisation" in state:  # checkpoints from before it start it afresh
+            self.randomisation.load_state_dict(state["randomisation"])
         self.total_episodes = int(state.get("total_episodes", 0))
 
 

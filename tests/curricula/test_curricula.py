@@ -117,6 +117,54 @@ def test_state_survives_save_and_load():
         Curriculum(CurriculumConfig(), slots(3)).load_state_dict(state)
 
 
+def test_randomisation_rises_at_the_target_on_clean_successes_only():
+    """`curriculum.randomisation`: off, every slot draws the env's randomisation in full;
+    on, the share starts at `start` and rises by `step` only at the target gap, each time the
+    rule fires on episodes with no contact (a goal reached while scraping does not count)."""
+    off = slots(2)
+    Curriculum(CurriculumConfig(), off)
+    assert np.allclose(off.get("randomisation"), 1.0)
+
+    cfg = CurriculumConfig(name="bootstrap_only")
+    cfg.bootstrap.enabled = cfg.gap.enabled = False  # at the target from the start
+    cfg.randomisation.enabled, cfg.randomisation.step = True, 0.4
+    s = slots(2)
+    cur = Curriculum(cfg, s)
+    assert np.allclose(s.get("randomisation"), 0.0)
+    scraped = Episode(0, 0, True, False, False, True, False, 10.0)  # goal, but a wall contact
+    feed(cur, *[scraped for _ in range(10)])
+    assert cur.randomisation.scale[0] == 0.0
+    feed(cur, *[ep(0) for _ in range(5)])
+    assert cur.randomisation.scale.tolist() == [0.4, 0.0]
+    assert s.get("randomisation").tolist() == [0.4, 0.0]
+    feed(cur, *[ep(0) for _ in range(15)])
+    assert cur.randomisation.scale[0] == 1.0  # capped
+    assert cur.log()["curriculum/randomisation_mean"] == pytest.approx(0.5)
+
+    s2 = slots(2)
+    cur2 = Curriculum(cfg, s2)
+    cur2.load_state_dict(cur.state_dict())
+    assert s2.get("randomisation").tolist() == [1.0, 0.0]
+    old = cur.state_dict()
+    del old["randomisation"]  # a checkpoint from before it: starts afresh
+    cur3 = Curriculum(cfg, slots(2))
+    cur3.load_state_dict(old)
+    assert cur3.randomisation.scale.tolist() == [0.0, 0.0]
+
+    before = CurriculumConfig()  # the gap curriculum keeps the scale where it starts
+    before.randomisation.enabled = True
+    s4 = slots(1)
+    cur4 = Curriculum(before, s4)
+    cur4.bootstrap.k[:] = 0.0  # past the bootstrap
+    feed(cur4, *[ep(0) for _ in range(5)])
+    assert cur4.gap.gap[0] == pytest.approx(1.9) and cur4.randomisation.scale[0] == 0.0
+
+    bad = CurriculumConfig()
+    bad.randomisation.step = 0.0
+    with pytest.raises(ValueError, match="curriculum.randomisation"):
+        Curriculum(bad, slots(1))
+
+
 def test_finished_episodes_in_finishing_order():
     e, t = 3, 4
     done = torch.zeros(e, t, 1, dtype=torch.bool)
