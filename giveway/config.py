@@ -210,6 +210,10 @@ class RandomisationScheduleConfig:
     enabled: bool = False
     start: float = 0.0
     step: float = 0.1
+    # the rate the window rule needs here (None: curriculum.window_rate); clean successes
+    # are rarer than the gap rule's, which counts scraping through (the stochastic policy
+    # scrapes in ~25 % of its episodes at 0.85 m)
+    window_rate: float | None = None
 
 
 @dataclass

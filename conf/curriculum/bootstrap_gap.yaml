@@ -22,3 +22,4 @@ randomisation:          # ours, off: at the target gap, the share of env.*_sprea
   enabled: false        # layout_mix an episode draws rises start -> 1 by step on clean successes
   start: 0.0
   step: 0.1
+  window_rate: null      # the window rule's rate here (null: window_rate above)

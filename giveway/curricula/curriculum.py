@@ -40,7 +40,19 @@ class Curriculum(Hook):
 
         self.bootstrap = BootstrapHook(cfg.bootstrap, slots, self.units, counter())
         self.gap = GapHook(cfg.gap, slots, self.units, counter())
-        self.randomisation = RandomisationHook(cfg.randomisation, slots, self.units, counter())
+        rate = cfg.randomisation.window_rate
+        self.randomisation = RandomisationHook(
+            cfg.randomisation,
+            slots,
+            self.units,
+            SuccessCounter(
+                self.units,
+                cfg.advance,
+                cfg.streak,
+                cfg.window,
+                cfg.window_rate if rate is None else rate,
+            ),
+        )
         self.episodes: list[Episode] = []  # those of the last batch, for the loop's metrics
         self.total_episodes = 0
 

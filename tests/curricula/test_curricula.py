@@ -159,6 +159,13 @@ def test_randomisation_rises_at_the_target_on_clean_successes_only():
     feed(cur4, *[ep(0) for _ in range(5)])
     assert cur4.gap.gap[0] == pytest.approx(1.9) and cur4.randomisation.scale[0] == 0.0
 
+    own = CurriculumConfig(name="end_to_end", advance="window", window=10, window_rate=0.9)
+    own.bootstrap.enabled = own.gap.enabled = False
+    own.randomisation.enabled, own.randomisation.window_rate = True, 0.6
+    cur5 = Curriculum(own, slots(1))
+    feed(cur5, *[ep(0, ok=i % 3 != 0) for i in range(10)])  # 6 clean of 10: its own rate
+    assert cur5.randomisation.scale[0] == pytest.approx(0.1)
+
     bad = CurriculumConfig()
     bad.randomisation.step = 0.0
     with pytest.raises(ValueError, match="curriculum.randomisation"):
