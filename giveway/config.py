@@ -214,6 +214,9 @@ class RandomisationScheduleConfig:
     # are rarer than the gap rule's, which counts scraping through (the stochastic policy
     # scrapes in ~25 % of its episodes at 0.85 m)
     window_rate: float | None = None
+    # with the window rule: a full window at or below this clean rate steps the share back
+    # down (not below `start`), as automatic domain randomisation does; None: never down
+    window_rate_down: float | None = None
 
 
 @dataclass

@@ -23,3 +23,4 @@ randomisation:          # ours, off: at the target gap, the share of env.*_sprea
   start: 0.0
   step: 0.1
   window_rate: null      # the window rule's rate here (null: window_rate above)
+  window_rate_down: null # a full window at or below this rate steps back down (null: never)

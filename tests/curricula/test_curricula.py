@@ -166,6 +166,21 @@ def test_randomisation_rises_at_the_target_on_clean_successes_only():
     feed(cur5, *[ep(0, ok=i % 3 != 0) for i in range(10)])  # 6 clean of 10: its own rate
     assert cur5.randomisation.scale[0] == pytest.approx(0.1)
 
+    adr = CurriculumConfig(name="end_to_end", advance="window", window=10, window_rate=0.8)
+    adr.bootstrap.enabled = adr.gap.enabled = False
+    adr.randomisation.enabled, adr.randomisation.window_rate_down = True, 0.3
+    adr.randomisation.start = 0.2
+    cur6 = Curriculum(adr, slots(1))
+    feed(cur6, *[ep(0) for _ in range(20)])  # two clean windows: up twice
+    assert cur6.randomisation.scale[0] == pytest.approx(0.4)
+    feed(cur6, *[ep(0, ok=i % 5 == 0) for i in range(10)])  # 2 of 10: back down
+    assert cur6.randomisation.scale[0] == pytest.approx(0.3)
+    feed(cur6, *[ep(0, ok=False) for _ in range(30)])  # never below start
+    assert cur6.randomisation.scale[0] == pytest.approx(0.2)
+    with pytest.raises(ValueError, match="window_rate_down"):
+        adr.randomisation.window_rate_down = 0.9  # above the rate up
+        Curriculum(adr, slots(1))
+
     bad = CurriculumConfig()
     bad.randomisation.step = 0.0
     with pytest.raises(ValueError, match="curriculum.randomisation"):
