@@ -67,6 +67,10 @@ class EnvConfig:
     goal_radius: float = 0.5
     goal_min_separation: float = 1.5  # our choice: goals this far apart laterally (clamped)
     corridor_margin: float = 3.0  # end walls this far behind the starts and past the goals
+    # fixed: the end walls behind the farthest start and past the farthest goal the spreads
+    # allow, in every episode; follow: corridor_margin behind this episode's starts and past its
+    # goals, as in the nominal world (ours; only differs with start/goal distance spreads)
+    end_walls: str = "fixed"
     episode_seconds: float = 40.0
     control_hz: float = 10.0
     physics_substeps: int = 2

@@ -15,6 +15,7 @@ the curricula change the gap while a collector runs.
 from __future__ import annotations
 
 import atexit
+import dataclasses
 import os
 import shutil
 import tempfile
@@ -42,6 +43,7 @@ MAP_SIZE = 80
 MAP_RESOLUTION = 0.1
 STATE_DIM = 6  # [angular velocity, linear velocity, roll, pitch, goal x, goal y]
 _SHM = "/dev/shm"
+END_WALLS = ("fixed", "follow")
 
 
 def _spread(rng: np.random.Generator, centre: float, spread: float) -> float:
@@ -125,7 +127,8 @@ class GiveWayEnv(EnvBase):
             raise ValueError(f"slot_params batch size {list(slot_params.batch_size)} != [{n}]")
         self.slot_params = slot_params
 
-        # the end walls stay put: behind the farthest start and past the farthest goal drawn
+        # the world's extent: behind the farthest start and past the farthest goal drawn (the
+        # end walls stay there with env.end_walls=fixed; `follow` moves them with each episode)
         self.x_min = -(cfg.start_distance + cfg.start_distance_spread + cfg.corridor_margin)
         self.x_max = cfg.goal_distance + cfg.goal_distance_spread + cfg.corridor_margin
         # the widest corridor drawn, + 0.1 for the "gap + 0.2 m" floor of a narrowed one
@@ -176,6 +179,8 @@ class GiveWayEnv(EnvBase):
             raise ValueError(
                 f"env.noise.pose_std must be [metres, radians] >= 0, got {list(n.pose_std)}"
             )
+        if cfg.end_walls not in END_WALLS:
+            raise ValueError(f"env.end_walls: {cfg.end_walls!r}; known: {list(END_WALLS)}")
         if not 0.0 <= cfg.randomised_fraction <= 1.0:
             raise ValueError(
                 f"env.randomised_fraction must be in [0, 1], got {cfg.randomised_fraction}"
@@ -377,6 +382,13 @@ class GiveWayEnv(EnvBase):
             randomised = bool(self._noise_rng[e].random() < cfg.randomised_fraction)
         scale = float(self.slot_params["randomisation"][e]) * randomised
         scene = self._scene_for(e, rng if randomised else None, scale)
+        start = _spread(rng, cfg.start_distance, cfg.start_distance_spread * scale)
+        goal = _spread(rng, cfg.goal_distance, cfg.goal_distance_spread * scale)
+        if cfg.end_walls == "follow":  # the end walls as far from this episode's starts and
+            # goals as the nominal ones are, so only the draws differ from the nominal world
+            scene = dataclasses.replace(
+                scene, x_min=-(start + cfg.corridor_margin), x_max=goal + cfg.corridor_margin
+            )
         if scene != self.scenes[e]:
             self.world.set_scene(e, scene)
             self.mapper.draw_scene(e, scene, road_outer=8.0)
@@ -386,10 +398,10 @@ class GiveWayEnv(EnvBase):
             rng,
             num_robots=self.num_robots,
             corridor_width=scene.corridor_width,
-            start_distance=_spread(rng, cfg.start_distance, cfg.start_distance_spread * scale),
+            start_distance=start,
             separation=tuple(cfg.start_separation),
             heading_noise=cfg.heading_noise * scale,
-            goal_distance=_spread(rng, cfg.goal_distance, cfg.goal_distance_spread * scale),
+            goal_distance=goal,
             goal_min_separation=cfg.goal_min_separation,
         )
         self.prior.reset(e, rng, poses[:, 1])

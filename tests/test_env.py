@@ -402,6 +402,41 @@ def test_randomisation_slot_parameter_scales_the_spreads():
         GiveWayEnv(num_envs=1).set_slot_params(randomisation=1.5)
 
 
+def test_end_walls_follow_each_episodes_starts_and_goals():
+    """`env.end_walls`: fixed keeps the end walls behind the farthest start the spread allows
+    in every episode; follow puts them `corridor_margin` behind this episode's starts and past
+    its goals, with the same starts and goals as fixed draws."""
+
+    def episodes(end_walls):
+        env = GiveWayEnv(
+            num_envs=3,
+            num_robots=2,
+            seed=2,
+            start_distance_spread=1.5,
+            goal_distance_spread=1.0,
+            end_walls=end_walls,
+        )
+        out = []
+        for _ in range(4):
+            info = env.reset()["agents", "info"]
+            for e, scene in enumerate(env.scenes):
+                out.append(
+                    (scene.x_min, scene.x_max, info["pose"][e].clone(), info["goal"][e].clone())
+                )
+        env.close()
+        return out
+
+    fixed, follow = episodes("fixed"), episodes("follow")
+    assert {(x0, x1) for x0, x1, _, _ in fixed} == {(-8.5, 8.0)}
+    for (_, _, pose, goal), (x0, x1, pose2, goal2) in zip(fixed, follow, strict=True):
+        assert torch.equal(pose, pose2) and torch.equal(goal, goal2)
+        assert x0 == pytest.approx(float(pose2[:, 0].min()) - 3.0, abs=1e-5)
+        assert x1 == pytest.approx(float(goal2[:, 0].max()) + 3.0, abs=1e-5)
+    assert len({x0 for x0, _, _, _ in follow}) > 1
+    with pytest.raises(ValueError, match="env.end_walls"):
+        GiveWayEnv(num_envs=1, end_walls="open")
+
+
 NOISY = {
     "dropout": 0.15,
     "false_positive": 0.005,

@@ -25,6 +25,7 @@ randomised_fraction: 1.0  # the share of episodes drawn with the randomisation a
 goal_radius: 0.5
 goal_min_separation: 1.5
 corridor_margin: 3.0
+end_walls: fixed          # fixed (behind the farthest start a spread allows) | follow (each episode's)
 episode_seconds: 40.0
 control_hz: 10.0
 physics_substeps: 2
