@@ -14,7 +14,8 @@ defaults:
 
 seed: 0
 run_dir: runs/${curriculum.name}/seed${seed}
-resume: null            # path to a checkpoint.pt: continue that run
+resume: null            # path to a checkpoint.pt: continue that run; auto: run_dir's own, if any
+                        # (a finished run then does nothing: restartable multirun sweeps)
 resume_curriculum: true # false: keep the checkpoint's weights, start the curriculum as configured
 checkpoint_every: 10    # batches
 keep_milestones: true   # a resumable copy each time the slowest slot's k or gap steps: runs/.../milestones/

@@ -261,7 +261,7 @@ class TrainConfig:
 
     seed: int = 0
     run_dir: str = "runs/${curriculum.name}/seed${seed}"
-    resume: str | None = None
+    resume: str | None = None  # a checkpoint.pt, or auto: run_dir's own checkpoint if any
     # false: resume the weights, optimiser and counters but start the curriculum as configured
     # (e.g. `curriculum=gap_only` re-runs the gap curriculum under new randomisation)
     resume_curriculum: bool = True

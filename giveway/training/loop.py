@@ -275,7 +275,22 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
     torch.set_num_threads(cfg.algo.torch_threads)
     run_dir = Path(cfg.run_dir)
     ckpt_path = run_dir / "checkpoint.pt"
-    resume = load_checkpoint(cfg.resume) if cfg.resume else None
+    resume_path = cfg.resume
+    if resume_path == "auto":  # this run_dir's own run, if it has one: restartable sweeps
+        resume_path = str(ckpt_path) if ckpt_path.is_file() else None
+    elif resume_path is None and ckpt_path.is_file():  # its logs would mix with a new run's
+        raise ValueError(
+            f"run_dir {run_dir} already holds a run: resume=auto continues it, or choose "
+            "another run_dir"
+        )
+    resume = load_checkpoint(resume_path) if resume_path else None
+    if cfg.resume == "auto" and resume is not None:
+        if resume["counters"]["frames"] >= cfg.algo.total_frames:
+            torchrl_logger.info(
+                f"{run_dir}: complete ({resume['counters']['frames']} of "
+                f"algo.total_frames={cfg.algo.total_frames} env-steps); nothing to do"
+            )
+            return run_dir
 
     workers = cfg.algo.workers if cfg.algo.collector == "multi_sync" else 1
     params = [make_slot_params(cfg.env.num_envs, cfg.env) for _ in range(workers)]
@@ -312,7 +327,7 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
                 hook.load_state_dict(resume.get("hooks", [{}] * len(hooks))[i])
         except (RuntimeError, ValueError, KeyError) as err:
             raise CheckpointError(
-                f"checkpoint {cfg.resume} does not fit this config: {str(err).splitlines()[0]}"
+                f"checkpoint {resume_path} does not fit this config: {str(err).splitlines()[0]}"
             ) from None
         # the step sizes are the config's, not the checkpoint's: a long run may be continued
         # with a smaller learning rate or entropy weight (`resume=... algo.lr=5e-5`); an

@@ -100,6 +100,22 @@ def test_resume_continues_counters_and_curriculum(tmp_path):
     assert frames[-4:] == [320, 384, 448, 512]
 
 
+def test_resume_auto_continues_its_own_run_and_a_new_run_cannot_overwrite_it(tmp_path):
+    """`resume=auto`: a fresh run_dir starts; one holding a stopped run continues it; a
+    complete one does nothing (so a multirun sweep can simply be started again). Without it,
+    a run_dir that holds a run is refused rather than mixed into."""
+    train(cfg(tmp_path, "resume=auto", "algo.total_frames=128"))
+    assert load_checkpoint(tmp_path / "checkpoint.pt")["counters"]["frames"] == 128
+    train(cfg(tmp_path, "resume=auto"))  # 128 -> 256
+    assert [s for s, _ in scalars(tmp_path, "frames")] == [64, 128, 192, 256]
+    before = (tmp_path / "checkpoint.pt").stat().st_mtime_ns
+    train(cfg(tmp_path, "resume=auto"))  # complete: untouched
+    assert (tmp_path / "checkpoint.pt").stat().st_mtime_ns == before
+    assert len(json.loads((tmp_path / "run.json").read_text())) == 2
+    with pytest.raises(ValueError, match="already holds a run: resume=auto"):
+        train(cfg(tmp_path))
+
+
 def test_entropy_weight_switches_once_every_slot_is_at_the_target(tmp_path):
     # end_to_end is at the target from the first batch; bootstrap_gap is not for 4 batches
     train(cfg(tmp_path / "e2e", "curriculum=end_to_end", "algo.entropy_coeff_at_target=0.0"))
