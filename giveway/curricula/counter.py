@@ -9,6 +9,7 @@ slot (`per_env`) or one for all (`global`).
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from typing import Any
 
@@ -45,7 +46,8 @@ class SuccessCounter:
             fired = self.count[unit] >= self.streak
         else:
             q = self.recent[unit]
-            fired = len(q) == self.window and sum(q) >= self.rate * self.window
+            # whole episodes: 0.29 x 100 must mean 29, not 28.999...
+            fired = len(q) == self.window and sum(q) >= math.ceil(self.rate * self.window - 1e-9)
         if fired:
             self.count[unit] = 0
             self.recent[unit].clear()

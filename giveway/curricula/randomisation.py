@@ -5,14 +5,16 @@ A policy trained on the nominal geometry collapses when the full randomisation a
 once (results/probes/README.md, session 7), and one randomised from the start learns to scrape
 through the narrow gap. Here the spreads grow only while the policy passes cleanly: each time
 the success rule fires on the SPEC's episode success (goals reached, no contact of any kind),
-the scale rises by `step`, up to 1; with `window_rate_down` (window rule only), a full window
+the share rises one `step`, up to 1; with `window_rate_down` (window rule only), a full window
 at or below that rate steps it back down, so the share follows what the policy can do
 (automatic domain randomisation, one knob). It reaches the env through the `randomisation`
-slot parameter, at each slot's next reset.
+slot parameter, at each slot's next reset, so after a step the episodes still running (one
+a slot) are not counted: they were drawn at the old share.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -29,6 +31,17 @@ class RandomisationHook:
     def __init__(
         self, cfg: RandomisationScheduleConfig, slots: Slots, units: int, counter: SuccessCounter
     ) -> None:
+        self.cfg, self.slots, self.counter, self.units = cfg, slots, counter, units
+        if cfg.enabled:
+            self._check(cfg, counter)
+        self.top = math.ceil((1.0 - cfg.start) / cfg.step - 1e-9) if cfg.enabled else 0
+        self.level = np.zeros(units, dtype=np.int64)  # steps above `start`
+        # episodes of each unit still to skip: drawn before its last step
+        self.stale = np.zeros(units, dtype=np.int64)
+        self._write()
+
+    @staticmethod
+    def _check(cfg: RandomisationScheduleConfig, counter: SuccessCounter) -> None:
         if not (0.0 <= cfg.start <= 1.0 and 0.0 < cfg.step <= 1.0):
             raise ValueError(
                 "curriculum.randomisation needs 0 <= start <= 1 and 0 < step <= 1, got "
@@ -40,39 +53,60 @@ class RandomisationHook:
                 "curriculum.randomisation.window_rate_down needs curriculum.advance=window and "
                 f"0 <= window_rate_down < the rate up ({counter.rate}), got {down}"
             )
-        self.cfg, self.slots, self.counter = cfg, slots, counter
-        first = cfg.start if cfg.enabled else 1.0  # off: the env's randomisation in full
-        self.scale = np.full(units, first, dtype=np.float64)
-        self._write()
+
+    @property
+    def scale(self) -> np.ndarray:
+        """Per unit, the share of the randomisation drawn (1 when the curriculum is off)."""
+        if not self.cfg.enabled:
+            return np.ones(self.units)
+        return np.minimum(1.0, self.cfg.start + self.level * self.cfg.step)
 
     def _write(self, unit: int | None = None) -> None:
         self.slots.set_per_unit("randomisation", self.scale, unit)
+
+    def _move(self, unit: int, by: int) -> None:
+        self.level[unit] += by
+        self.stale[unit] = self.slots.size if self.units == 1 else 1
+        self._write(unit)
 
     def on_episode(self, unit: int, ep: Episode) -> None:
         """One finished episode of a unit at the target gap."""
         if not self.cfg.enabled:
             return
+        if self.stale[unit] > 0:
+            self.stale[unit] -= 1
+            return
         down = self.cfg.window_rate_down
-        if self.scale[unit] >= 1.0 and down is None:
+        if self.level[unit] >= self.top and down is None:
             return
         if self.counter.update(unit, ep.success):
-            self.scale[unit] = min(1.0, round(self.scale[unit] + self.cfg.step, 6))
-            self._write(unit)
+            if self.level[unit] < self.top:
+                self._move(unit, +1)
             return
-        recent = self.counter.recent[unit]
-        if down is not None and len(recent) == self.counter.window:
-            if sum(recent) <= down * self.counter.window:
-                self.scale[unit] = max(self.cfg.start, round(self.scale[unit] - self.cfg.step, 6))
+        recent, window = self.counter.recent[unit], self.counter.window
+        if down is not None and self.level[unit] > 0 and len(recent) == window:
+            if sum(recent) <= math.floor(down * window + 1e-9):
                 recent.clear()
                 self.counter.count[unit] = 0
-                self._write(unit)
+                self._move(unit, -1)
 
     def state_dict(self) -> dict[str, Any]:
-        return {"scale": self.scale.tolist(), "counter": self.counter.state_dict()}
+        return {
+            "enabled": self.cfg.enabled,
+            "scale": self.scale.tolist(),
+            "stale": self.stale.tolist(),
+            "counter": self.counter.state_dict(),
+        }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        if not self.cfg.enabled:  # a run continued without it draws the env's randomisation
+        """A run continued with the curriculum on picks up its share only if it was on then
+        too (on this run's grid of `start` and `step`); otherwise it starts at `start`."""
+        if not (self.cfg.enabled and state.get("enabled")):
             return
-        self.scale = np.asarray(state["scale"], dtype=np.float64)
+        was = np.asarray(state["scale"], dtype=np.float64)
+        steps = np.ceil((was - self.cfg.start) / self.cfg.step - 1e-9)  # off-grid: up
+        self.level = np.clip(steps, 0, self.top)
+        self.level = self.level.astype(np.int64)
+        self.stale = np.asarray(state.get("stale", [0] * self.units), dtype=np.int64)
         self.counter.load_state_dict(state["counter"])
         self._write()

@@ -77,6 +77,9 @@ class BatchedWorld:
         self._id_list = self.robot_ids.ravel().tolist()
         self._static: list[list[int]] = [[] for _ in range(num_worlds)]
         self._static_shapes: dict[tuple, int] = {}
+        # bodies using each cached shape: a shape no scene uses any more is freed, so a run
+        # whose scenes change every episode (spreads) does not grow PyBullet without bound
+        self._shape_refs: dict[tuple, int] = {}
         self._scenes: list[Scene | None] = [None] * num_worlds
         # body id -> flat robot index (world * R + robot), or -1 for static bodies
         self._owner = np.full(int(self.robot_ids.max()) + 1, -1, dtype=np.int64)
@@ -87,6 +90,7 @@ class BatchedWorld:
     # --- scene -----------------------------------------------------------------------------
     def _shape(self, kind: str, dims: tuple[float, ...]) -> int:
         key = (kind, *np.round(dims, 6))
+        self._shape_refs[key] = self._shape_refs.get(key, 0) + 1
         if key not in self._static_shapes:
             if kind == "box":
                 sid = p.createCollisionShape(
@@ -115,6 +119,11 @@ class BatchedWorld:
             for b in bodies:
                 p.removeBody(b, physicsClientId=c)
             bodies.clear()
+            for key in self._shape_keys(old) if old is not None else []:
+                self._shape_refs[key] -= 1
+                if self._shape_refs[key] == 0:
+                    del self._shape_refs[key]
+                    p.removeCollisionShape(self._static_shapes.pop(key), physicsClientId=c)
             for kind, dims, (x, y) in items:
                 b = p.createMultiBody(
                     0,

@@ -36,6 +36,49 @@ LR_SCHEDULES = ("constant", "kl_adaptive")
 _STOP = threading.Event()  # set by `request_stop` (e.g. from a signal handler)
 
 
+def _resume_path(cfg: TrainConfig, run_dir: Path) -> str | None:
+    """The checkpoint to continue: `resume`, or with `resume=auto` run_dir's own if it has
+    one. A run_dir that already holds a run takes no new one: its logs would mix."""
+    ckpt = run_dir / "checkpoint.pt"
+    if cfg.resume == "auto" and cfg.resume_curriculum is False:
+        raise ValueError("resume=auto with resume_curriculum=false would restart the curriculum")
+    if cfg.resume == "auto" and ckpt.is_file():
+        return str(ckpt)
+    if cfg.resume in (None, "auto") and (run_dir / "run.json").is_file():
+        if ckpt.is_file():
+            why = "resume=auto continues it, or choose another run_dir"
+        else:
+            why = "it stopped before its first checkpoint: remove it or choose another run_dir"
+        raise ValueError(f"run_dir {run_dir} already holds a run: {why}")
+    return None if cfg.resume == "auto" else cfg.resume
+
+
+# what a sweep's run_dir must agree on with the run it continues (not the step sizes, budget
+# or time limit, which a continued run may change)
+_SAME_RUN = ("seed", "curriculum.name", "env.layout", "env.num_envs", "env.gap_width", "model")
+
+
+def _check_same_run(cfg: TrainConfig, saved: dict[str, Any], run_dir: Path) -> None:
+    now = OmegaConf.to_container(OmegaConf.structured(cfg))
+    for key in _SAME_RUN:
+        a, b = now, saved
+        for part in key.split("."):
+            a, b = a.get(part), (b or {}).get(part)
+        if a != b:
+            raise ValueError(
+                f"resume=auto: {run_dir} holds a run with {key}={b}, this one has {a}; "
+                "give each sweep job its own run_dir"
+            )
+
+
+def _finished(cfg: TrainConfig, counters: dict[str, Any]) -> str | None:
+    if counters["frames"] >= cfg.algo.total_frames:
+        return f"complete ({counters['frames']} of algo.total_frames={cfg.algo.total_frames})"
+    if cfg.max_minutes is not None and counters["seconds"] >= 60 * cfg.max_minutes:
+        return f"at max_minutes={cfg.max_minutes} ({counters['seconds'] / 60:.1f} minutes)"
+    return None
+
+
 def request_stop() -> bool:
     """Ask a running `train` to stop after the batch in progress, with a checkpoint (so the
     checkpoint never holds a half-counted batch). True if a stop was already requested."""
@@ -275,21 +318,13 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
     torch.set_num_threads(cfg.algo.torch_threads)
     run_dir = Path(cfg.run_dir)
     ckpt_path = run_dir / "checkpoint.pt"
-    resume_path = cfg.resume
-    if resume_path == "auto":  # this run_dir's own run, if it has one: restartable sweeps
-        resume_path = str(ckpt_path) if ckpt_path.is_file() else None
-    elif resume_path is None and ckpt_path.is_file():  # its logs would mix with a new run's
-        raise ValueError(
-            f"run_dir {run_dir} already holds a run: resume=auto continues it, or choose "
-            "another run_dir"
-        )
+    resume_path = _resume_path(cfg, run_dir)
     resume = load_checkpoint(resume_path) if resume_path else None
     if cfg.resume == "auto" and resume is not None:
-        if resume["counters"]["frames"] >= cfg.algo.total_frames:
-            torchrl_logger.info(
-                f"{run_dir}: complete ({resume['counters']['frames']} of "
-                f"algo.total_frames={cfg.algo.total_frames} env-steps); nothing to do"
-            )
+        _check_same_run(cfg, resume["config"], run_dir)
+        done = _finished(cfg, resume["counters"])
+        if done:
+            torchrl_logger.info(f"{run_dir}: {done}; nothing to do")
             return run_dir
 
     workers = cfg.algo.workers if cfg.algo.collector == "multi_sync" else 1

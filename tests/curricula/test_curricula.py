@@ -117,6 +117,16 @@ def test_state_survives_save_and_load():
         Curriculum(CurriculumConfig(), slots(3)).load_state_dict(state)
 
 
+def at_target(**randomisation):
+    """A curriculum at the target from the start, with the randomisation curriculum on."""
+    cfg = CurriculumConfig(name="end_to_end", advance="window", window=10, window_rate=0.8)
+    cfg.bootstrap.enabled = cfg.gap.enabled = False
+    cfg.randomisation.enabled = True
+    for name, value in randomisation.items():
+        setattr(cfg.randomisation, name, value)
+    return cfg
+
+
 def test_randomisation_rises_at_the_target_on_clean_successes_only():
     """`curriculum.randomisation`: off, every slot draws the env's randomisation in full;
     on, the share starts at `start` and rises by `step` only at the target gap, each time the
@@ -125,9 +135,8 @@ def test_randomisation_rises_at_the_target_on_clean_successes_only():
     Curriculum(CurriculumConfig(), off)
     assert np.allclose(off.get("randomisation"), 1.0)
 
-    cfg = CurriculumConfig(name="bootstrap_only")
-    cfg.bootstrap.enabled = cfg.gap.enabled = False  # at the target from the start
-    cfg.randomisation.enabled, cfg.randomisation.step = True, 0.4
+    cfg = at_target(step=0.4)
+    cfg.advance, cfg.streak = "consecutive", 5
     s = slots(2)
     cur = Curriculum(cfg, s)
     assert np.allclose(s.get("randomisation"), 0.0)
@@ -137,54 +146,86 @@ def test_randomisation_rises_at_the_target_on_clean_successes_only():
     feed(cur, *[ep(0) for _ in range(5)])
     assert cur.randomisation.scale.tolist() == [0.4, 0.0]
     assert s.get("randomisation").tolist() == [0.4, 0.0]
-    feed(cur, *[ep(0) for _ in range(15)])
+    # per slot, the one episode running at the step is skipped: 0.8 after 1 + 5 more
+    feed(cur, *[ep(0) for _ in range(5)])
+    assert cur.randomisation.scale[0] == pytest.approx(0.4)
+    feed(cur, ep(0))
+    assert cur.randomisation.scale[0] == pytest.approx(0.8)
+    feed(cur, *[ep(0) for _ in range(12)])
     assert cur.randomisation.scale[0] == 1.0  # capped
     assert cur.log()["curriculum/randomisation_mean"] == pytest.approx(0.5)
 
-    s2 = slots(2)
-    cur2 = Curriculum(cfg, s2)
-    cur2.load_state_dict(cur.state_dict())
-    assert s2.get("randomisation").tolist() == [1.0, 0.0]
-    old = cur.state_dict()
-    del old["randomisation"]  # a checkpoint from before it: starts afresh
-    cur3 = Curriculum(cfg, slots(2))
-    cur3.load_state_dict(old)
-    assert cur3.randomisation.scale.tolist() == [0.0, 0.0]
-
-    before = CurriculumConfig()  # the gap curriculum keeps the scale where it starts
+    before = CurriculumConfig()  # the gap curriculum keeps the share where it starts
     before.randomisation.enabled = True
-    s4 = slots(1)
-    cur4 = Curriculum(before, s4)
+    cur4 = Curriculum(before, slots(1))
     cur4.bootstrap.k[:] = 0.0  # past the bootstrap
     feed(cur4, *[ep(0) for _ in range(5)])
     assert cur4.gap.gap[0] == pytest.approx(1.9) and cur4.randomisation.scale[0] == 0.0
 
-    own = CurriculumConfig(name="end_to_end", advance="window", window=10, window_rate=0.9)
-    own.bootstrap.enabled = own.gap.enabled = False
-    own.randomisation.enabled, own.randomisation.window_rate = True, 0.6
+    own = at_target(window_rate=0.6)  # the curriculum's own rate is 0.8
     cur5 = Curriculum(own, slots(1))
-    feed(cur5, *[ep(0, ok=i % 3 != 0) for i in range(10)])  # 6 clean of 10: its own rate
+    feed(cur5, *[ep(0, ok=i % 3 != 0) for i in range(10)])  # 6 clean of 10
     assert cur5.randomisation.scale[0] == pytest.approx(0.1)
 
-    adr = CurriculumConfig(name="end_to_end", advance="window", window=10, window_rate=0.8)
-    adr.bootstrap.enabled = adr.gap.enabled = False
-    adr.randomisation.enabled, adr.randomisation.window_rate_down = True, 0.3
-    adr.randomisation.start = 0.2
-    cur6 = Curriculum(adr, slots(1))
-    feed(cur6, *[ep(0) for _ in range(20)])  # two clean windows: up twice
-    assert cur6.randomisation.scale[0] == pytest.approx(0.4)
-    feed(cur6, *[ep(0, ok=i % 5 == 0) for i in range(10)])  # 2 of 10: back down
-    assert cur6.randomisation.scale[0] == pytest.approx(0.3)
-    feed(cur6, *[ep(0, ok=False) for _ in range(30)])  # never below start
-    assert cur6.randomisation.scale[0] == pytest.approx(0.2)
-    with pytest.raises(ValueError, match="window_rate_down"):
-        adr.randomisation.window_rate_down = 0.9  # above the rate up
-        Curriculum(adr, slots(1))
+    for bad in ({"step": 0.0}, {"start": 1.5}, {"window_rate_down": 0.9}):
+        with pytest.raises(ValueError, match="curriculum.randomisation"):
+            Curriculum(at_target(**bad), slots(1))
+    quiet = CurriculumConfig()  # off: its fields are not checked
+    quiet.randomisation.window_rate_down = 0.9
+    Curriculum(quiet, slots(1))
 
-    bad = CurriculumConfig()
-    bad.randomisation.step = 0.0
-    with pytest.raises(ValueError, match="curriculum.randomisation"):
-        Curriculum(bad, slots(1))
+
+def test_randomisation_skips_the_episodes_drawn_before_a_step_in_global_scope():
+    """One unit over 6 slots: after a step the next 6 episodes (one running in each slot at
+    the step) are not counted, so the next window holds only episodes of the new share."""
+    cfg = at_target(step=0.5)
+    cfg.scope = "global"
+    cur = Curriculum(cfg, slots(3, instances=2))
+    feed(cur, *[ep(i % 6) for i in range(10)])
+    assert cur.randomisation.scale[0] == 0.5 and cur.randomisation.stale[0] == 6
+    feed(cur, *[ep(i % 6) for i in range(15)])  # 6 skipped, 9 counted: no step yet
+    assert cur.randomisation.scale[0] == 0.5
+    feed(cur, ep(0))
+    assert cur.randomisation.scale[0] == 1.0
+
+
+def test_randomisation_steps_down_with_window_rate_down_never_below_start():
+    cur = Curriculum(at_target(start=0.2, window_rate_down=0.3), slots(1))
+    feed(cur, *[ep(0) for _ in range(21)])  # two clean windows (one episode skipped between)
+    assert cur.randomisation.scale[0] == pytest.approx(0.4)
+    feed(cur, ep(0))  # the skipped one
+    feed(cur, *[ep(0, ok=i % 2 == 0) for i in range(10)])  # 5 of 10: between, nothing
+    assert cur.randomisation.scale[0] == pytest.approx(0.4)
+    feed(cur, *[ep(0, ok=i == 0) for i in range(7)])  # the window: 3 of the last 10 = 0.3
+    assert cur.randomisation.scale[0] == pytest.approx(0.3)
+    feed(cur, *[ep(0, ok=False) for _ in range(40)])
+    assert cur.randomisation.scale[0] == pytest.approx(0.2)
+
+
+def test_randomisation_state_resumes_only_a_run_that_had_it_on():
+    cfg = at_target(step=0.25)
+    cur = Curriculum(cfg, slots(2))
+    feed(cur, *[ep(0) for _ in range(21)])
+    assert cur.randomisation.scale.tolist() == [0.5, 0.0]
+    s2 = slots(2)
+    cur2 = Curriculum(cfg, s2)
+    cur2.load_state_dict(cur.state_dict())
+    assert s2.get("randomisation").tolist() == [0.5, 0.0]
+    # a run that had it off (share 1 everywhere) continued with it on starts at `start`
+    was_off = Curriculum(at_target(enabled=False), slots(2)).state_dict()
+    assert was_off["randomisation"]["scale"] == [1.0, 1.0]
+    cur3 = Curriculum(cfg, slots(2))
+    cur3.load_state_dict(was_off)
+    assert cur3.randomisation.scale.tolist() == [0.0, 0.0]
+    older = cur.state_dict()
+    del older["randomisation"]  # a checkpoint from before it
+    cur4 = Curriculum(cfg, slots(2))
+    cur4.load_state_dict(older)
+    assert cur4.randomisation.scale.tolist() == [0.0, 0.0]
+    # continued with another step: the share is kept, on the new grid (rounded up)
+    cur5 = Curriculum(at_target(step=0.2), slots(2))
+    cur5.load_state_dict(cur.state_dict())
+    assert cur5.randomisation.scale.tolist() == [pytest.approx(0.6), 0.0]
 
 
 def test_finished_episodes_in_finishing_order():

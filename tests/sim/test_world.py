@@ -63,6 +63,23 @@ def test_passes_a_085_gap_centred_without_contact():
     w.close()
 
 
+def test_scenes_changing_every_episode_free_the_shapes_they_no_longer_use():
+    """Spreads draw a new scene each episode; the collision shapes only those scenes used are
+    freed, so the cache stays as small as the worlds' current scenes need, and walls still
+    stop robots."""
+    w = world(2)
+    for i in range(50):
+        offset = 0.01 * (i % 25)
+        w.set_scene(i % 2, Scene("tunnel", 4.5, 0.85, offset, 0.3, -7.0 - 0.01 * i, 7.0))
+    assert len(w._static_shapes) <= 2 * len(SCENE.rects()) + 2 * len(SCENE.circles())
+    assert all(n > 0 for n in w._shape_refs.values())
+    w.set_scene(0, SCENE)
+    w.place_robots(0, np.array([[-4.0, 1.5, 0.4], [-4.0, -1.0, 0.0]]))
+    _, ro = run(w, [[0.75, 0.0], [0.0, 0.0]], [[0.0, 0.0], [0.0, 0.0]], 40)
+    assert ro[:, 0, 0].any() and w.pose[0, 0, 1] < 2.25  # the side wall is still there
+    w.close()
+
+
 def test_close_releases_the_client():
     w = world()
     cid = w._cid

@@ -114,6 +114,21 @@ def test_resume_auto_continues_its_own_run_and_a_new_run_cannot_overwrite_it(tmp
     assert len(json.loads((tmp_path / "run.json").read_text())) == 2
     with pytest.raises(ValueError, match="already holds a run: resume=auto"):
         train(cfg(tmp_path))
+    with pytest.raises(ValueError, match="curriculum.name=bootstrap_gap, this one has gap_only"):
+        train(cfg(tmp_path, "resume=auto", "curriculum=gap_only", "algo.total_frames=512"))
+    with pytest.raises(ValueError, match="resume_curriculum=false"):
+        train(cfg(tmp_path, "resume=auto", "resume_curriculum=false"))
+    (tmp_path / "checkpoint.pt").unlink()  # as if killed before its first checkpoint
+    with pytest.raises(ValueError, match="before its first checkpoint"):
+        train(cfg(tmp_path, "resume=auto"))
+
+
+def test_resume_auto_leaves_a_run_stopped_at_max_minutes(tmp_path):
+    train(cfg(tmp_path, "max_minutes=0.0001"))  # stops after its first batch
+    before = load_checkpoint(tmp_path / "checkpoint.pt")["counters"]
+    assert before["frames"] == 64
+    train(cfg(tmp_path, "resume=auto", "max_minutes=0.0001"))
+    assert load_checkpoint(tmp_path / "checkpoint.pt")["counters"] == before
 
 
 def test_entropy_weight_switches_once_every_slot_is_at_the_target(tmp_path):
