@@ -36,6 +36,16 @@ LR_SCHEDULES = ("constant", "kl_adaptive")
 _STOP = threading.Event()  # set by `request_stop` (e.g. from a signal handler)
 
 
+def _stage(metrics: dict[str, float]) -> tuple[float, float, float]:
+    """Where the curricula stand (the slowest unit's k and gap, the mean randomisation share):
+    a milestone checkpoint is kept each time it changes."""
+    return (
+        metrics["curriculum/k_max"],
+        metrics["curriculum/gap_max"],
+        metrics["curriculum/randomisation_mean"],
+    )
+
+
 def _resume_path(cfg: TrainConfig, run_dir: Path) -> str | None:
     """The checkpoint to continue: `resume`, or with `resume=auto` run_dir's own if it has
     one. A run_dir that already holds a run takes no new one: its logs would mix."""
@@ -433,7 +443,7 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
     start, t_collect = time.perf_counter(), time.perf_counter()
     seconds0 = counters["seconds"]
     now = curriculum.log()
-    last_stage = (now["curriculum/k_max"], now["curriculum/gap_max"])
+    last_stage = _stage(now)
     try:
         for batch in collector:
             t_update = time.perf_counter()
@@ -484,10 +494,13 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
             )
             if counters["batches"] % cfg.checkpoint_every == 0:
                 checkpoint()
-            stage = (metrics["curriculum/k_max"], metrics["curriculum/gap_max"])
+            stage = _stage(metrics)
             if cfg.keep_milestones and stage != last_stage:
                 # a policy that just met the curriculum's rule: worth going back to
-                checkpoint(run_dir / "milestones" / f"k{stage[0]:.2f}_gap{stage[1]:.2f}.pt")
+                name = f"k{stage[0]:.2f}_gap{stage[1]:.2f}"
+                if cfg.curriculum.randomisation.enabled:
+                    name += f"_rand{stage[2]:.2f}"
+                checkpoint(run_dir / "milestones" / f"{name}.pt")
                 last_stage = stage
             out_of_time = cfg.max_minutes is not None and counters["seconds"] > 60 * cfg.max_minutes
             if counters["frames"] >= total or out_of_time or _STOP.is_set():
