@@ -35,23 +35,14 @@ class Curriculum(Hook):
         self.cfg, self.slots = cfg, slots
         self.units = slots.size if cfg.scope == "per_env" else 1
 
-        def counter() -> SuccessCounter:
-            return SuccessCounter(self.units, cfg.advance, cfg.streak, cfg.window, cfg.window_rate)
+        def counter(rate: float | None = None) -> SuccessCounter:
+            rate = cfg.window_rate if rate is None else rate
+            return SuccessCounter(self.units, cfg.advance, cfg.streak, cfg.window, rate)
 
         self.bootstrap = BootstrapHook(cfg.bootstrap, slots, self.units, counter())
         self.gap = GapHook(cfg.gap, slots, self.units, counter())
-        rate = cfg.randomisation.window_rate
         self.randomisation = RandomisationHook(
-            cfg.randomisation,
-            slots,
-            self.units,
-            SuccessCounter(
-                self.units,
-                cfg.advance,
-                cfg.streak,
-                cfg.window,
-                cfg.window_rate if rate is None else rate,
-            ),
+            cfg.randomisation, slots, self.units, counter(cfg.randomisation.window_rate)
         )
         self.episodes: list[Episode] = []  # those of the last batch, for the loop's metrics
         self.total_episodes = 0
@@ -125,8 +116,8 @@ class Curriculum(Hook):
             )
         self.bootstrap.load_state_dict(state["bootstrap"])
         self.gap.load_state_dict(state["gap"])
-        if "randomisation" in state:  # checkpoints from before it start it afresh
-            self.randomisation.load_state_dict(state["randomisation"])
+        # checkpoints from before it (no state) start it afresh, as runs that had it off do
+        self.randomisation.load_state_dict(state.get("randomisation", {}))
         self.total_episodes = int(state.get("total_episodes", 0))
 
 
