@@ -132,6 +132,19 @@ def replace(cfg: T, **changes: Any) -> T:
 
 
 @dataclass
+class MapFusionConfig:
+    """The robot's own map filter (`giveway.policies.map_fusion`): successive maps aligned by
+    odometry and averaged before the networks see them; off by default."""
+
+    enabled: bool = False
+    alpha: float = 0.2  # weight of the newest map in the running average
+    threshold: float = 0.5  # the averaged cell is occupied from here on
+    # sensor latency compensated by odometry, in control steps; null: the env's
+    # env.noise.latency_steps (a robot knows its sensor's delay)
+    latency_steps: int | None = None
+
+
+@dataclass
 class ModelConfig:
     """Actor and critic networks (`conf/model/`)."""
 
@@ -148,6 +161,7 @@ class ModelConfig:
     # the last N maps, oldest first (TorchRL `CatFrames` in training; the policy keeps its own
     # window in evaluation): cells that drop out of one map are still in the one before
     map_history: int = 1
+    map_fusion: MapFusionConfig = field(default_factory=MapFusionConfig)
 
 
 @dataclass

@@ -8,3 +8,8 @@ distribution: tanh_normal    # tanh_normal | normal (a Gaussian in action units,
 critic_prior_weight: true  # the critic also reads the slot's bootstrap weight k/k0
 goal_polar: true         # the goal also as distance and bearing (cos, sin)
 map_history: 1            # the last N maps (CatFrames), oldest first: cells dropped from one map are in another
+map_fusion:               # the robot's own filter: maps aligned by odometry and averaged (noisy sensors)
+  enabled: false
+  alpha: 0.2              # weight of the newest map
+  threshold: 0.5
+  latency_steps: null     # compensated sensor delay; null: env.noise.latency_steps

@@ -8,6 +8,7 @@ parameters are shared across robots, so it runs for any number of robots.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -17,6 +18,7 @@ from tensordict.nn import TensorDictModuleBase
 from giveway.config import ModelConfig, structured
 from giveway.env import MAP_SIZE, STATE_DIM, GiveWayEnv
 from giveway.policies.history import OCCUPANCY, WindowedPolicy
+from giveway.policies.map_fusion import FusedPolicy, make_fusion
 from giveway.policies.models import make_actor
 from giveway.training.checkpoint import FORMAT as TRAIN_FORMAT
 from giveway.training.checkpoint import CheckpointError, load_checkpoint
@@ -54,10 +56,13 @@ def export_policy(checkpoint: str | Path, out: str | Path, **meta: Any) -> Path:
     return out
 
 
-def load_policy(path: str | Path, env: GiveWayEnv) -> TensorDictModuleBase:
-    """The actor of `path`, built for `env`'s robots (wrapped to keep its own window of
-    maps if it was trained with `model.map_history`); refuses a policy trained on other
-    observation shapes, naming both."""
+def load_policy(
+    path: str | Path, env: GiveWayEnv, map_fusion: Mapping[str, Any] | None = None
+) -> TensorDictModuleBase:
+    """The actor of `path`, built for `env`'s robots (wrapped as `evaluated_actor` says for
+    its `model.map_history` and `model.map_fusion`, the latter's fields overridden by
+    `map_fusion`, e.g. {"enabled": True} for a policy trained without it); refuses a
+    policy trained on other observation shapes, naming both."""
     state = _read(path)
     model = state["model"] if state["format"] == POLICY_FORMAT else state["config"]["model"]
     obs = state.get("observation", OBSERVATION)
@@ -70,6 +75,8 @@ def load_policy(path: str | Path, env: GiveWayEnv) -> TensorDictModuleBase:
         raise CheckpointError(
             f"policy checkpoint {path} was trained on observations {obs}, this env gives {here}"
         )
+    if map_fusion:  # run the actor with another filter than it was trained with
+        model = {**model, "map_fusion": {**model.get("map_fusion", {}), **map_fusion}}
     mcfg = structured(ModelConfig, model, "model")
     actor = make_actor(mcfg, env.full_action_spec, env.num_robots)
     with torch.no_grad():  # materialise lazy shapes before loading
@@ -85,4 +92,15 @@ def load_policy(path: str | Path, env: GiveWayEnv) -> TensorDictModuleBase:
             f"policy checkpoint {path} does not fit its model config: {str(err).splitlines()[0]}"
         ) from None
     actor.eval()
-    return actor if mcfg.map_history == 1 else WindowedPolicy(actor, mcfg.map_history)
+    return evaluated_actor(actor, mcfg, env.dt, env.cfg.noise.latency_steps)
+
+
+def evaluated_actor(
+    actor: TensorDictModuleBase, cfg: ModelConfig, dt: float, env_latency_steps: int
+) -> TensorDictModuleBase:
+    """`actor` as it runs on an env that gives one raw map a step: fed fused maps with
+    `model.map_fusion`, keeping its own window of them with `model.map_history`."""
+    policy = actor if cfg.map_history == 1 else WindowedPolicy(actor, cfg.map_history)
+    if cfg.map_fusion.enabled:
+        policy = FusedPolicy(policy, make_fusion(cfg.map_fusion, dt, env_latency_steps))
+    return policy

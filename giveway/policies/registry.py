@@ -48,7 +48,12 @@ def make_policy(cfg: PolicyConfig, env: GiveWayEnv, seed: int = 0) -> TensorDict
 
         if not cfg.checkpoint:
             raise ValueError("policy=mappo needs policy.checkpoint=PATH")
-        return load_policy(cfg.checkpoint, env)
+        unknown = set(cfg.params) - {"map_fusion"}
+        if unknown:
+            raise ValueError(
+                f"policy.params for mappo: unknown {sorted(unknown)}; known: ['map_fusion']"
+            )
+        return load_policy(cfg.checkpoint, env, map_fusion=cfg.params.get("map_fusion"))
     if cfg.name not in CONTROLLERS:
         raise ValueError(f"policy: unknown method {cfg.name!r}; known: {list(METHODS)}")
     kwargs: dict[str, Any] = dict(cfg.params)

@@ -27,7 +27,9 @@ from giveway.config import EnvConfig, EvalConfig, NoiseConfig, TrainConfig, repl
 from giveway.curricula import Curriculum, Hook, Slots, make_curriculum
 from giveway.env import GiveWayEnv, make_slot_params
 from giveway.evaluation.rollouts import run_episodes
-from giveway.policies.history import WindowedPolicy, map_history_transform, widen_history
+from giveway.policies.history import map_history_transform, widen_history
+from giveway.policies.learned import evaluated_actor
+from giveway.policies.map_fusion import MapFusionTransform, check_fusion, make_fusion
 from giveway.training.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from giveway.training.mappo import Learner, make_learner
 from giveway.training.provenance import provenance
@@ -157,12 +159,14 @@ def check(cfg: TrainConfig) -> None:
         raise ValueError(
             f"logger.backend: unknown logger {cfg.logger.backend!r}; known: ['csv', 'wandb']"
         )
+    check_fusion(cfg.model.map_fusion)
 
 
 def _make_env(cfg: TrainConfig, params: Any, seed: int) -> TransformedEnv:
     """The training env: episode returns summed in SPEC units (for the logs), then rewards
     scaled for the optimiser (with a +1000 goal, raw values are too large for Adam's steps);
-    with `model.map_history`, the last maps stacked."""
+    with `model.map_fusion`, the robot's own fused maps; with `model.map_history`, the
+    last maps stacked."""
     env = GiveWayEnv(config=cfg.env, reward=cfg.reward, seed=seed, slot_params=params, device=None)
     key = ("agents", "reward")
     transforms = [
@@ -171,6 +175,9 @@ def _make_env(cfg: TrainConfig, params: Any, seed: int) -> TransformedEnv:
     ]
     if cfg.algo.team_reward:
         transforms.append(UnaryTransform(in_keys=[key], out_keys=[key], fn=team_mean))
+    if cfg.model.map_fusion.enabled:  # before the history: it stacks fused maps
+        fusion = make_fusion(cfg.model.map_fusion, env.dt, cfg.env.noise.latency_steps)
+        transforms.append(MapFusionTransform(fusion))
     if cfg.model.map_history > 1:
         transforms.append(map_history_transform(cfg.model.map_history))
     return TransformedEnv(env, Compose(*transforms))
@@ -428,9 +435,9 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
         )
 
     def evaluated() -> Any:
-        """The actor as the evaluation runs it (on one map a step, keeping its own window)."""
-        h = cfg.model.map_history
-        return learner.actor if h == 1 else WindowedPolicy(learner.actor, h)
+        """The actor as the evaluation runs it (one raw map a step; its own filter, window)."""
+        latency = eval_env.cfg.noise.latency_steps
+        return evaluated_actor(learner.actor, cfg.model, eval_env.dt, latency)
 
     total = cfg.algo.total_frames
     bar = tqdm(

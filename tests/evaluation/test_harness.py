@@ -5,6 +5,7 @@ import json
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -77,6 +78,14 @@ def test_bad_inputs_are_refused():
         evaluate(PolicyConfig(name="rr"), QUIET, small(trials=0))
     with pytest.raises(ValueError, match="known"):
         evaluate(PolicyConfig(name="nope"), QUIET, small())
+    shipped = str(Path(__file__).parents[2] / "checkpoints" / "giveway_mappo.pt")
+    with pytest.raises(ValueError, match="policy.params for mappo"):
+        evaluate(
+            PolicyConfig(name="mappo", checkpoint=shipped, params={"alpha": 1}), QUIET, small()
+        )
+    with pytest.raises(ValueError, match="model.map_fusion.alpha"):
+        bad = {"map_fusion": {"enabled": True, "alpha": 2.0}}
+        evaluate(PolicyConfig(name="mappo", checkpoint=shipped, params=bad), QUIET, small())
 
 
 def test_learned_policy_from_a_checkpoint_and_a_wrong_shape(tmp_path, quiet_env):

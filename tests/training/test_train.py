@@ -466,6 +466,59 @@ def test_map_history_trains_on_stacked_maps_and_evaluates_with_its_own_window(tm
     assert res["rows"][0]["trials"] == 2
 
 
+def test_map_fusion_trains_on_fused_maps_and_ships_with_its_filter(tmp_path):
+    """model.map_fusion.enabled=true on the noisy profile: the collected maps are the fused
+    ones (binary, as the env's), the periodic evaluation runs, and the shipped actor carries
+    its filter into evaluation; a policy trained without one can be run with one."""
+    from giveway.config import (
+        EnvConfig,
+        EvaluationConfig,
+        NoiseConfig,
+        PolicyConfig,
+        TrainConfig,
+        structured,
+    )
+    from giveway.curricula import Hook
+    from giveway.env import make_slot_params
+    from giveway.evaluation.harness import evaluate
+    from giveway.policies.learned import export_policy
+    from giveway.policies.map_fusion import FusedPolicy, MapFusionTransform
+    from giveway.training.loop import _make_env
+
+    c = structured(TrainConfig, cfg(tmp_path, "model.map_fusion.enabled=true"), "config")
+    env = _make_env(c, make_slot_params(c.env.num_envs, c.env), 0)
+    assert any(isinstance(t, MapFusionTransform) for t in env.transform)
+    env.close()
+    seen = []
+
+    class Maps(Hook):
+        def on_batch_collected(self, batch):
+            seen.append(batch["agents", "observation", "occupancy"])
+
+    run_dir = train(
+        cfg(tmp_path, "model.map_fusion.enabled=true", "env/noise=noisy"), hooks=[Maps()]
+    )
+    assert seen and all(m.dtype == torch.uint8 and m.max() <= 1 for m in seen)
+    assert scalars(run_dir, "eval/success")
+    export_policy(run_dir / "checkpoint.pt", tmp_path / "p.pt")
+    env = GiveWayEnv(num_envs=2, num_robots=2, noise=NoiseConfig(latency_steps=1))
+    fused = load_policy(tmp_path / "p.pt", env)
+    assert isinstance(fused, FusedPolicy) and fused.fusion.latency == 1
+    env.close()
+    res = evaluate(
+        PolicyConfig(name="mappo", checkpoint=str(tmp_path / "p.pt")),
+        EnvConfig(episode_seconds=3.0),
+        EvaluationConfig(gaps=[1.5], trials=2, num_envs=2, progress=False),
+    )
+    assert res["rows"][0]["trials"] == 2
+    plain = train(cfg(tmp_path / "plain"))
+    export_policy(plain / "checkpoint.pt", tmp_path / "q.pt")
+    env = GiveWayEnv(num_envs=2, num_robots=2)
+    assert not isinstance(load_policy(tmp_path / "q.pt", env), FusedPolicy)
+    assert isinstance(load_policy(tmp_path / "q.pt", env, {"enabled": True}), FusedPolicy)
+    env.close()
+
+
 def test_a_run_records_its_command_and_ships_as_policy_csv_and_record(tmp_path):
     run = tmp_path / "run"
     train(cfg(run), command="python experiments/train.py tiny")

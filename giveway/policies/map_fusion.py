@@ -1,0 +1,183 @@
+"""Odometry-aligned fusion of successive maps (`model.map_fusion`): the robot's own filter.
+
+The `noisy` profile draws each map from a pose 3 cm / 0.02 rad off, afresh every step, and
+emits it one step late, against 3.5 cm of clearance a side at the 0.85 m gap: a memoryless
+policy steers after every jittered frame (session 8: latency alone 94 -> 40 %, jitter alone
+-> 25 %). A real robot fuses its scans in a frame its odometry keeps; so does this filter,
+from the robot's own observation only (decentralised): the state's linear and angular
+velocity give the motion over the last step, the running map is moved by it (bilinear
+resampling), and the newest map, first moved forward over the sensor's known latency, is
+averaged in with weight `alpha`. The policy sees the average thresholded back to {0, 1}, so
+the networks and their input stay as they are (a policy trained without the filter runs
+with it).
+
+`MapFusion` holds the per-robot state; `MapFusionTransform` runs it on a training env
+(before `CatFrames`, so a map history stacks fused maps); `FusedPolicy` runs it inside a
+policy for the evaluation envs, which give one raw map a step (as `WindowedPolicy` does).
+"""
+
+from __future__ import annotations
+
+import torch
+import torch.nn.functional as F
+from tensordict import TensorDictBase
+from tensordict.nn import TensorDictModuleBase
+from torchrl.envs import Transform
+from torchrl.envs.transforms.utils import _get_reset
+
+from giveway.config import MapFusionConfig
+
+OCCUPANCY = ("agents", "observation", "occupancy")
+STATE = ("agents", "observation", "state")  # [angular velocity, linear velocity, ...]
+
+
+def check_fusion(cfg: MapFusionConfig) -> None:
+    """Refuse settings the filter cannot mean, naming the field."""
+    if not 0.0 < cfg.alpha <= 1.0:
+        raise ValueError(f"model.map_fusion.alpha must be in (0, 1], got {cfg.alpha}")
+    if not 0.0 < cfg.threshold <= 1.0:
+        raise ValueError(f"model.map_fusion.threshold must be in (0, 1], got {cfg.threshold}")
+    if cfg.latency_steps is not None and cfg.latency_steps < 0:
+        raise ValueError(
+            f"model.map_fusion.latency_steps must be >= 0 or null, got {cfg.latency_steps}"
+        )
+
+
+class MapFusion:
+    """Running fused map per (slot, robot). Maps: [E, R, M, M] uint8, row 0 the robot's
+    front, column 0 its left, cells `resolution` metres (the env's convention)."""
+
+    def __init__(
+        self,
+        alpha: float,
+        latency_steps: int,
+        threshold: float,
+        dt: float,
+        map_size: int = 80,
+        resolution: float = 0.1,
+    ) -> None:
+        if latency_steps < 0:
+            raise ValueError(f"latency_steps must be >= 0, got {latency_steps}")
+        self.alpha, self.latency, self.threshold, self.dt = alpha, latency_steps, threshold, dt
+        self.size, self.res = map_size, resolution
+        half = (map_size - 1) / 2
+        u = (half - torch.arange(map_size, dtype=torch.float32)) * resolution
+        self.fwd, self.left = torch.meshgrid(u, u, indexing="ij")  # cell centres, robot frame
+        self.fused: torch.Tensor | None = None  # [E, R, M, M] float
+        self.motions: list[torch.Tensor] = []  # the last steps' motions [E, R, 3], newest last
+
+    def _motion(self, state: torch.Tensor) -> torch.Tensor:
+        """This step's motion (dx, dy, dyaw) [E, R, 3] in the previous step's robot frame,
+        from the measured velocities (an arc: the chord along the mid-step heading)."""
+        w, v = state[..., 0].float(), state[..., 1].float()
+        dyaw, d = w * self.dt, v * self.dt
+        return torch.stack([d * torch.cos(dyaw / 2), d * torch.sin(dyaw / 2), dyaw], -1)
+
+    def _resample(self, maps: torch.Tensor, motions: list[torch.Tensor]) -> torch.Tensor:
+        """`maps` [E, R, M, M] float drawn in the frame the robot had before `motions`
+        (oldest first), seen from the frame after them: one bilinear lookup."""
+        e, r, m = maps.shape[0], maps.shape[1], self.size
+        x = self.fwd.expand(e, r, m, m)
+        y = self.left.expand(e, r, m, m)
+        for mo in reversed(motions):  # newest first: frame k -> frame k - 1
+            c, s = torch.cos(mo[..., 2])[..., None, None], torch.sin(mo[..., 2])[..., None, None]
+            x, y = c * x - s * y + mo[..., 0, None, None], s * x + c * y + mo[..., 1, None, None]
+        half = (m - 1) / 2
+        col = (half - y / self.res) / half - 1.0  # grid_sample: x = column, y = row, in [-1, 1]
+        row = (half - x / self.res) / half - 1.0
+        grid = torch.stack([col, row], -1).reshape(e * r, m, m, 2)
+        out = F.grid_sample(maps.reshape(e * r, 1, m, m), grid, mode="bilinear", align_corners=True)
+        return out.reshape(e, r, m, m)
+
+    def _output(self, dtype: torch.dtype) -> torch.Tensor:
+        assert self.fused is not None
+        return (self.fused >= self.threshold).to(dtype)
+
+    def restart(self, occupancy: torch.Tensor, fresh: torch.Tensor) -> torch.Tensor:
+        """Slots `fresh` [E] begin an episode: their running map is this map and their past
+        motions are forgotten; the others keep theirs. Returns every slot's fused map."""
+        maps = occupancy.float()
+        if self.fused is None or self.fused.shape != maps.shape:
+            self.fused = maps.clone()
+            self.motions = [maps.new_zeros((*maps.shape[:2], 3)) for _ in range(self.latency)]
+        else:
+            self.fused[fresh] = maps[fresh]
+            for mo in self.motions:
+                mo[fresh] = 0.0
+        return self._output(occupancy.dtype)
+
+    def step(self, occupancy: torch.Tensor, state: torch.Tensor) -> torch.Tensor:
+        """One control step on: the running map moved by the step's motion, the newest map
+        (moved over the latency) averaged in. Returns the fused maps."""
+        if self.fused is None or self.fused.shape != occupancy.shape:
+            return self.restart(occupancy, torch.ones(occupancy.shape[0], dtype=torch.bool))
+        motion = self._motion(state)
+        maps = occupancy.float()
+        if self.latency:
+            self.motions = [*self.motions[1:], motion]
+            maps = self._resample(maps, self.motions)
+        moved = self._resample(self.fused, [motion])
+        self.fused = self.alpha * maps + (1.0 - self.alpha) * moved
+        return self._output(occupancy.dtype)
+
+
+def make_fusion(cfg: MapFusionConfig, dt: float, env_latency_steps: int) -> MapFusion:
+    """The filter of `cfg`; `latency_steps: null` compensates the sensor latency the env's
+    noise profile has (a robot knows its own sensor's delay)."""
+    check_fusion(cfg)
+    latency = env_latency_steps if cfg.latency_steps is None else cfg.latency_steps
+    return MapFusion(cfg.alpha, latency, cfg.threshold, dt)
+
+
+class MapFusionTransform(Transform):
+    """`MapFusion` on a training env's ``("agents", "observation", "occupancy")``; a slot's
+    running map restarts when the env resets it (the root ``"_reset"``)."""
+
+    def __init__(self, fusion: MapFusion) -> None:
+        super().__init__(in_keys=[OCCUPANCY], out_keys=[OCCUPANCY])
+        self.fusion = fusion
+
+    def _step(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase) -> TensorDictBase:
+        occ, state = next_tensordict.get(OCCUPANCY), next_tensordict.get(STATE)
+        next_tensordict.set(OCCUPANCY, self.fusion.step(occ, state))
+        return next_tensordict
+
+    def _reset(
+        self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase
+    ) -> TensorDictBase:
+        """Only the slots being reset restart; the others' maps are the ones of their last
+        step (the env hands back their current raw map, which was fused then)."""
+        if tensordict is None:
+            fresh = torch.ones(tensordict_reset.batch_size, dtype=torch.bool)
+        else:
+            fresh = _get_reset("_reset", tensordict)
+        occ = tensordict_reset.get(OCCUPANCY)
+        tensordict_reset.set(OCCUPANCY, self.fusion.restart(occ, fresh.reshape(-1)))
+        return tensordict_reset
+
+
+class FusedPolicy(TensorDictModuleBase):
+    """`policy` fed fused maps, for envs that give one raw map a step (evaluation). A slot
+    whose ``("info", "time")`` is 0 has just started an episode (the episode clock, which
+    only this bookkeeping reads)."""
+
+    def __init__(self, policy: TensorDictModuleBase, fusion: MapFusion) -> None:
+        super().__init__()
+        self.policy, self.fusion = policy, fusion
+        self.in_keys = list(dict.fromkeys([*policy.in_keys, OCCUPANCY, STATE, ("info", "time")]))
+        self.out_keys = list(policy.out_keys)
+
+    def forward(self, td: TensorDictBase) -> TensorDictBase:
+        if ("info", "time") not in td.keys(include_nested=True):
+            raise KeyError(
+                "a policy with map fusion reads ('info', 'time') to see episodes start, "
+                "which this tensordict lacks (a GiveWayEnv gives it)"
+            )
+        fresh = td.get(("info", "time")).reshape(-1) <= 1e-6
+        view = td.copy()
+        self.fusion.step(td.get(OCCUPANCY), td.get(STATE))
+        view.set(OCCUPANCY, self.fusion.restart(td.get(OCCUPANCY), fresh))
+        view = self.policy(view)
+        for key in self.out_keys:
+            td.set(key, view.get(key))
+        return td

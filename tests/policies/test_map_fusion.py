@@ -1,0 +1,180 @@
+"""The robot's own map filter: odometry moves maps the right way, compensates a late map,
+averages out pose jitter, restarts per slot, and runs the same in training and evaluation."""
+
+import math
+
+import pytest
+import torch
+from tensordict.nn import TensorDictModule
+from torchrl.envs import TransformedEnv
+
+from giveway.config import MapFusionConfig, NoiseConfig
+from giveway.env import GiveWayEnv
+from giveway.policies.map_fusion import (
+    OCCUPANCY,
+    FusedPolicy,
+    MapFusion,
+    MapFusionTransform,
+    check_fusion,
+    make_fusion,
+)
+
+DT = 0.1
+
+
+def _state(v: float, w: float, shape=(1, 1)) -> torch.Tensor:
+    s = torch.zeros(*shape, 6)
+    s[..., 0], s[..., 1] = w, v
+    return s
+
+
+def _block(rows: slice, cols: slice) -> torch.Tensor:
+    m = torch.zeros(1, 1, 80, 80, dtype=torch.uint8)
+    m[0, 0, rows, cols] = 1
+    return m
+
+
+def test_driving_one_cell_forward_moves_the_map_one_row_back():
+    """Row 0 is the robot's front: 0.1 m forward brings what is ahead one row nearer."""
+    fusion = MapFusion(alpha=1.0, latency_steps=1, threshold=0.5, dt=DT)
+    occ = _block(slice(10, 15), slice(30, 50))
+    fusion.restart(occ, torch.ones(1, dtype=torch.bool))
+    out = fusion.step(occ, _state(v=1.0, w=0.0))  # the late map, moved by 0.1 m
+    assert torch.equal(out, torch.roll(occ, 1, dims=-2))
+
+
+def test_turning_left_brings_what_was_ahead_to_the_right():
+    fusion = MapFusion(alpha=1.0, latency_steps=1, threshold=0.5, dt=DT)
+    occ = _block(slice(10, 14), slice(38, 42))  # 2.6-2.9 m ahead, on the centre line
+    fusion.restart(occ, torch.ones(1, dtype=torch.bool))
+    out = fusion.step(occ, _state(v=0.0, w=(math.pi / 2) / DT))[0, 0].float()
+    rows, cols = torch.nonzero(out, as_tuple=True)
+    assert 36 <= rows.float().mean() <= 43  # now beside the robot...
+    assert cols.float().mean() > 60  # ...on its right (column 0 is its left)
+
+
+def _twins(noise: NoiseConfig, turn: float, steps: int = 30):
+    """The same episodes twice, one with `noise` on the maps, one without: the raw maps of
+    both, step by step, and the noisy env's states (same seed, same open-loop actions: the
+    maps do not change the motion)."""
+    kw = {"num_envs": 4, "num_robots": 2, "seed": 3, "episode_seconds": 10.0}
+    noisy = GiveWayEnv(noise=noise, **kw)
+    clean = GiveWayEnv(noise=NoiseConfig(name="none", dropout=0.0), **kw)
+    out = []
+    tn, tc = noisy.reset(), clean.reset()
+    action = torch.tensor([0.4, turn]).expand(4, 2, 2).clone()  # forward, turning
+    for _ in range(steps):
+        tn["agents", "action"], tc["agents", "action"] = action, action.clone()
+        tn, tc = noisy.step(tn)["next"], clean.step(tc)["next"]
+        assert torch.allclose(
+            tn["agents", "observation", "state"], tc["agents", "observation", "state"]
+        )
+        out.append((tn[OCCUPANCY], tc[OCCUPANCY], tn["agents", "observation", "state"]))
+    noisy.close()
+    clean.close()
+    return out
+
+
+def _mismatch(fusion: MapFusion, frames) -> tuple[float, float]:
+    """Cells wrong against the noise-free map, raw and fused, over the frames after the 5th."""
+    raw = fused = 0.0
+    fusion.restart(frames[0][0], torch.ones(4, dtype=torch.bool))
+    for i, (occ, truth, state) in enumerate(frames[1:]):
+        out = fusion.step(occ, state)
+        if i >= 5:
+            raw += (occ != truth).sum().item()
+            fused += (out != truth).sum().item()
+    return raw, fused
+
+
+def test_odometry_brings_a_late_map_closer_to_the_current_one():
+    frames = _twins(NoiseConfig(name="late", dropout=0.0, latency_steps=1), turn=0.5)
+    raw, fused = _mismatch(MapFusion(1.0, 1, 0.5, DT), frames)
+    assert fused < 0.6 * raw  # measured 0.36
+
+
+@pytest.mark.parametrize(
+    "noise",
+    [
+        NoiseConfig(name="jitter", dropout=0.0, pose_std=[0.03, 0.02]),
+        NoiseConfig(name="dropout", dropout=0.15),
+    ],
+    ids=["pose_jitter", "dropout"],
+)
+def test_averaging_brings_noisy_maps_closer_to_the_true_ones(noise):
+    raw, fused = _mismatch(MapFusion(0.2, 0, 0.5, DT), _twins(noise, turn=0.1))
+    assert fused < 0.8 * raw  # measured 0.66 (jitter), 0.68 (dropout)
+
+
+def test_restart_renews_only_the_slots_that_begin_an_episode():
+    fusion = MapFusion(alpha=0.5, latency_steps=1, threshold=0.5, dt=DT)
+    a = torch.zeros(2, 2, 80, 80, dtype=torch.uint8)
+    b = torch.ones_like(a)
+    fusion.restart(a, torch.ones(2, dtype=torch.bool))
+    before = fusion.step(a, _state(0.5, 0.2, (2, 2))).clone()
+    out = fusion.restart(b, torch.tensor([False, True]))
+    assert torch.equal(out[0], before[0])  # slot 0 carries on as it was
+    assert torch.equal(out[1], b[1])  # slot 1 starts from its first map
+    assert fusion.motions[0][1].abs().sum() == 0 and fusion.motions[0][0].abs().sum() > 0
+
+
+class _Spy(torch.nn.Module):
+    def __init__(self) -> None:
+        super().__init__()
+        self.seen: list[torch.Tensor] = []
+
+    def forward(self, occ: torch.Tensor) -> torch.Tensor:
+        self.seen.append(occ.clone())
+        return torch.tensor([0.75, 0.3]).expand(*occ.shape[:2], 2).clone()
+
+
+def test_the_training_transform_and_the_evaluated_policy_see_the_same_maps():
+    """On the training env (the transform, resets through "_reset") and inside the policy
+    on a plain env (resets seen from the time): the same fused maps, step by step, across
+    episodes (1.5 s episodes: every slot resets within the rollout)."""
+    noise = NoiseConfig(name="noisy", dropout=0.1, pose_std=[0.03, 0.02], latency_steps=1)
+    kw = {"num_envs": 3, "num_robots": 2, "seed": 4, "episode_seconds": 1.5, "noise": noise}
+    cfg = MapFusionConfig(enabled=True)
+    spy_a, spy_b = _Spy(), _Spy()
+    env_a = GiveWayEnv(privileged_info=True, **kw)
+    trained = TransformedEnv(env_a, MapFusionTransform(make_fusion(cfg, DT, 1)))
+    pol_a = TensorDictModule(spy_a, in_keys=[OCCUPANCY], out_keys=[("agents", "action")])
+    trained.rollout(40, pol_a, break_when_any_done=False)
+    plain = GiveWayEnv(privileged_info=True, **kw)
+    pol_b = FusedPolicy(
+        TensorDictModule(spy_b, in_keys=[OCCUPANCY], out_keys=[("agents", "action")]),
+        make_fusion(cfg, DT, 1),
+    )
+    td = plain.rollout(40, pol_b, break_when_any_done=False)
+    assert len(spy_a.seen) == len(spy_b.seen) == 40
+    for a, b in zip(spy_a.seen, spy_b.seen, strict=True):
+        assert torch.equal(a, b)
+    raw = td[OCCUPANCY]  # the env's own entries are left as the env gave them
+    assert not all(torch.equal(raw[:, i], spy_b.seen[i]) for i in range(40))
+    trained.close()
+    plain.close()
+
+
+def test_fused_policy_needs_the_time():
+    env = GiveWayEnv(num_envs=2, num_robots=2)
+    pol = FusedPolicy(
+        TensorDictModule(_Spy(), in_keys=[OCCUPANCY], out_keys=[("agents", "action")]),
+        MapFusion(0.2, 0, 0.5, DT),
+    )
+    with pytest.raises(KeyError, match="info', 'time'"):
+        pol(env.reset().exclude(("info", "time")))
+    env.close()
+
+
+@pytest.mark.parametrize(
+    "field,value", [("alpha", 0.0), ("alpha", 1.5), ("threshold", 0.0), ("latency_steps", -1)]
+)
+def test_settings_the_filter_cannot_mean_are_refused_by_name(field, value):
+    with pytest.raises(ValueError, match=f"model.map_fusion.{field}"):
+        check_fusion(MapFusionConfig(**{field: value}))
+
+
+def test_null_latency_follows_the_env_noise_profile():
+    assert make_fusion(MapFusionConfig(), DT, 1).latency == 1
+    assert make_fusion(MapFusionConfig(), DT, 0).latency == 0
+    assert make_fusion(MapFusionConfig(latency_steps=2), DT, 0).latency == 2
