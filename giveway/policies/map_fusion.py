@@ -60,9 +60,6 @@ class MapFusion:
             raise ValueError(f"latency_steps must be >= 0, got {latency_steps}")
         self.alpha, self.latency, self.threshold, self.dt = alpha, latency_steps, threshold, dt
         self.size, self.res = map_size, resolution
-        half = (map_size - 1) / 2
-        u = (half - torch.arange(map_size, dtype=torch.float32)) * resolution
-        self.fwd, self.left = torch.meshgrid(u, u, indexing="ij")  # cell centres, robot frame
         self.fused: torch.Tensor | None = None  # [E, R, M, M] float
         self.motions: list[torch.Tensor] = []  # the last steps' motions [E, R, 3], newest last
 
@@ -74,20 +71,23 @@ class MapFusion:
         return torch.stack([d * torch.cos(dyaw / 2), d * torch.sin(dyaw / 2), dyaw], -1)
 
     def _resample(self, maps: torch.Tensor, motions: list[torch.Tensor]) -> torch.Tensor:
-        """`maps` [E, R, M, M] float drawn in the frame the robot had before `motions`
-        (oldest first), seen from the frame after them: one bilinear lookup."""
-        e, r, m = maps.shape[0], maps.shape[1], self.size
-        x = self.fwd.expand(e, r, m, m)
-        y = self.left.expand(e, r, m, m)
-        for mo in reversed(motions):  # newest first: frame k -> frame k - 1
-            c, s = torch.cos(mo[..., 2])[..., None, None], torch.sin(mo[..., 2])[..., None, None]
-            x, y = c * x - s * y + mo[..., 0, None, None], s * x + c * y + mo[..., 1, None, None]
-        half = (m - 1) / 2
-        col = (half - y / self.res) / half - 1.0  # grid_sample: x = column, y = row, in [-1, 1]
-        row = (half - x / self.res) / half - 1.0
-        grid = torch.stack([col, row], -1).reshape(e * r, m, m, 2)
-        out = F.grid_sample(maps.reshape(e * r, 1, m, m), grid, mode="bilinear", align_corners=True)
-        return out.reshape(e, r, m, m)
+        """`maps` [E, R, C, M, M] float drawn in the frame the robot had before `motions`
+        (oldest first), seen from the frame after them: one bilinear lookup. In grid_sample's
+        coordinates (column, row in [-1, 1]) a cell at (fwd, left) metres is
+        (-left, -fwd) / S, S the half-width, so each motion is one 2-D affine map."""
+        e, r, c, m = maps.shape[0], maps.shape[1], maps.shape[2], self.size
+        half = self.res * (m - 1) / 2
+        total = torch.eye(3).expand(e, r, 3, 3)
+        for mo in motions:  # frame k -> k - 1 composed oldest first: A_1 @ ... @ A_n
+            cos, sin = torch.cos(mo[..., 2]), torch.sin(mo[..., 2])
+            a = torch.zeros(e, r, 3, 3)
+            a[..., 0, 0], a[..., 0, 1], a[..., 0, 2] = cos, sin, -mo[..., 1] / half
+            a[..., 1, 0], a[..., 1, 1], a[..., 1, 2] = -sin, cos, -mo[..., 0] / half
+            a[..., 2, 2] = 1.0
+            total = total @ a
+        grid = F.affine_grid(total[..., :2, :].reshape(e * r, 2, 3), [e * r, c, m, m], True)
+        out = F.grid_sample(maps.reshape(e * r, c, m, m), grid, mode="bilinear", align_corners=True)
+        return out.reshape(e, r, c, m, m)
 
     def _output(self, dtype: torch.dtype) -> torch.Tensor:
         assert self.fused is not None
@@ -112,12 +112,18 @@ class MapFusion:
         if self.fused is None or self.fused.shape != occupancy.shape:
             return self.restart(occupancy, torch.ones(occupancy.shape[0], dtype=torch.bool))
         motion = self._motion(state)
-        maps = occupancy.float()
-        if self.latency:
-            self.motions = [*self.motions[1:], motion]
-            maps = self._resample(maps, self.motions)
-        moved = self._resample(self.fused, [motion])
-        self.fused = self.alpha * maps + (1.0 - self.alpha) * moved
+        maps = occupancy.float().unsqueeze(2)
+        fused = self.fused.unsqueeze(2)
+        if self.latency == 1:  # both moved by this step's motion: one lookup for the two
+            self.motions = [motion]
+            both = self._resample(torch.cat([maps, fused], 2), self.motions)
+            maps, moved = both[:, :, :1], both[:, :, 1:]
+        else:
+            if self.latency:
+                self.motions = [*self.motions[1:], motion]
+                maps = self._resample(maps, self.motions)
+            moved = self._resample(fused, [motion])
+        self.fused = (self.alpha * maps + (1.0 - self.alpha) * moved).squeeze(2)
         return self._output(occupancy.dtype)
 
 
