@@ -284,6 +284,9 @@ class GiveWayEnv(EnvBase):
             gap_width=Unbounded((n, 1)),
             gap_offset=Unbounded((n, 1)),
             time=Unbounded((n, 1)),  # seconds since the episode began
+            # control steps this episode's maps are late (the sensor's known delay: a robot's
+            # map filter may compensate it, `model.map_fusion`)
+            map_latency=Unbounded((n, 1), dtype=torch.int64),
             robot_collision=Unbounded((n, 1), dtype=torch.bool),  # so far this episode
             obstacle_contact=Unbounded((n, 1), dtype=torch.bool),  # any robot, so far
             all_reached=Unbounded((n, 1), dtype=torch.bool),  # every robot at its goal
@@ -597,6 +600,7 @@ class GiveWayEnv(EnvBase):
                 "gap_width": t(self.gap[:, 0:1].copy()),
                 "gap_offset": t(self.gap[:, 1:2].copy()),
                 "time": t((self.steps * self.dt)[:, None].astype(np.float32)),
+                "map_latency": t(self.noisy[:, None] * np.int64(self.cfg.noise.latency_steps)),
                 "robot_collision": t(self.robot_collision[:, None].copy()),
                 "obstacle_contact": t(contact),
                 "all_reached": t(all_reached),

@@ -29,6 +29,7 @@ from giveway.config import MapFusionConfig
 
 OCCUPANCY = ("agents", "observation", "occupancy")
 STATE = ("agents", "observation", "state")  # [angular velocity, linear velocity, ...]
+LATENCY = ("info", "map_latency")  # [E, 1] control steps this episode's maps are late
 
 
 def check_fusion(cfg: MapFusionConfig) -> None:
@@ -61,6 +62,7 @@ class MapFusion:
         self.alpha, self.latency, self.threshold, self.dt = alpha, latency_steps, threshold, dt
         self.size, self.res = map_size, resolution
         self.fused: torch.Tensor | None = None  # [E, R, M, M] float
+        self.per_slot = False  # read each slot's latency from the env (`make_fusion`)
         self.motions: list[torch.Tensor] = []  # the last steps' motions [E, R, 3], newest last
 
     def _motion(self, state: torch.Tensor) -> torch.Tensor:
@@ -106,33 +108,68 @@ class MapFusion:
                 mo[fresh] = 0.0
         return self._output(occupancy.dtype)
 
-    def step(self, occupancy: torch.Tensor, state: torch.Tensor) -> torch.Tensor:
+    def step(
+        self, occupancy: torch.Tensor, state: torch.Tensor, late: torch.Tensor | None = None
+    ) -> torch.Tensor:
         """One control step on: the running map moved by the step's motion, the newest map
-        (moved over the latency) averaged in. Returns the fused maps."""
+        (moved over the latency) averaged in. `late` [E]: each slot's own latency in steps
+        (at most `latency_steps`; the env's ``("info", "map_latency")``), else every slot's
+        is `latency_steps`. Returns the fused maps."""
         if self.fused is None or self.fused.shape != occupancy.shape:
             return self.restart(occupancy, torch.ones(occupancy.shape[0], dtype=torch.bool))
         motion = self._motion(state)
-        maps = occupancy.float().unsqueeze(2)
+        raw = occupancy.float().unsqueeze(2)
         fused = self.fused.unsqueeze(2)
+        if late is not None:
+            late = late.reshape(-1)
+            if int(late.max()) > self.latency:
+                raise ValueError(
+                    f"a map {int(late.max())} steps late; this filter keeps {self.latency} "
+                    "(model.map_fusion.latency_steps)"
+                )
         if self.latency == 1:  # both moved by this step's motion: one lookup for the two
             self.motions = [motion]
-            both = self._resample(torch.cat([maps, fused], 2), self.motions)
+            both = self._resample(torch.cat([raw, fused], 2), self.motions)
             maps, moved = both[:, :, :1], both[:, :, 1:]
+            if late is not None:
+                maps = torch.where(late[:, None, None, None, None] >= 1, maps, raw)
         else:
+            maps = raw
             if self.latency:
                 self.motions = [*self.motions[1:], motion]
-                maps = self._resample(maps, self.motions)
+                used = self.motions
+                if late is not None:  # a slot k steps late moves by its last k motions
+                    n = self.latency
+                    used = [mo * (late >= n - i)[:, None, None] for i, mo in enumerate(used)]
+                maps = self._resample(raw, used)
             moved = self._resample(fused, [motion])
         self.fused = (self.alpha * maps + (1.0 - self.alpha) * moved).squeeze(2)
         return self._output(occupancy.dtype)
 
 
 def make_fusion(cfg: MapFusionConfig, dt: float, env_latency_steps: int) -> MapFusion:
-    """The filter of `cfg`; `latency_steps: null` compensates the sensor latency the env's
-    noise profile has (a robot knows its own sensor's delay)."""
+    """The filter of `cfg`; `latency_steps: null` compensates the latency each episode's maps
+    have (the env's ``("info", "map_latency")``: a robot knows its own sensor's delay; with
+    `env.noise.episode_fraction` < 1 the noise-free episodes have none), at most
+    `env_latency_steps`."""
     check_fusion(cfg)
     latency = env_latency_steps if cfg.latency_steps is None else cfg.latency_steps
-    return MapFusion(cfg.alpha, latency, cfg.threshold, dt)
+    fusion = MapFusion(cfg.alpha, latency, cfg.threshold, dt)
+    fusion.per_slot = cfg.latency_steps is None  # each episode's own latency, from the env
+    return fusion
+
+
+def _late(fusion: MapFusion, td: TensorDictBase) -> torch.Tensor | None:
+    """Each slot's map latency [E] when the filter follows the env's, else None."""
+    if not fusion.per_slot:
+        return None
+    late = td.get(LATENCY, None)
+    if late is None:
+        raise KeyError(
+            "model.map_fusion.latency_steps=null follows each episode's ('info', "
+            "'map_latency'), which this tensordict lacks (a GiveWayEnv gives it); set it"
+        )
+    return late.reshape(-1)
 
 
 class MapFusionTransform(Transform):
@@ -145,7 +182,9 @@ class MapFusionTransform(Transform):
 
     def _step(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase) -> TensorDictBase:
         occ, state = next_tensordict.get(OCCUPANCY), next_tensordict.get(STATE)
-        next_tensordict.set(OCCUPANCY, self.fusion.step(occ, state))
+        next_tensordict.set(
+            OCCUPANCY, self.fusion.step(occ, state, _late(self.fusion, next_tensordict))
+        )
         return next_tensordict
 
     def _reset(
@@ -170,7 +209,8 @@ class FusedPolicy(TensorDictModuleBase):
     def __init__(self, policy: TensorDictModuleBase, fusion: MapFusion) -> None:
         super().__init__()
         self.policy, self.fusion = policy, fusion
-        self.in_keys = list(dict.fromkeys([*policy.in_keys, OCCUPANCY, STATE, ("info", "time")]))
+        keys = [*policy.in_keys, OCCUPANCY, STATE, ("info", "time")]
+        self.in_keys = list(dict.fromkeys(keys + ([LATENCY] if fusion.per_slot else [])))
         self.out_keys = list(policy.out_keys)
 
     def forward(self, td: TensorDictBase) -> TensorDictBase:
@@ -181,7 +221,7 @@ class FusedPolicy(TensorDictModuleBase):
             )
         fresh = td.get(("info", "time")).reshape(-1) <= 1e-6
         view = td.copy()
-        self.fusion.step(td.get(OCCUPANCY), td.get(STATE))
+        self.fusion.step(td.get(OCCUPANCY), td.get(STATE), _late(self.fusion, td))
         view.set(OCCUPANCY, self.fusion.restart(td.get(OCCUPANCY), fresh))
         view = self.policy(view)
         for key in self.out_keys:

@@ -178,3 +178,45 @@ def test_null_latency_follows_the_env_noise_profile():
     assert make_fusion(MapFusionConfig(), DT, 1).latency == 1
     assert make_fusion(MapFusionConfig(), DT, 0).latency == 0
     assert make_fusion(MapFusionConfig(latency_steps=2), DT, 0).latency == 2
+
+
+def test_each_episode_is_compensated_for_its_own_latency():
+    """`latency_steps: null` follows the env's ("info", "map_latency"): with half the
+    episodes noisy, only their (late) maps are moved forward; the others pass as they are."""
+    noise = NoiseConfig(name="half", dropout=0.0, latency_steps=1, episode_fraction=0.5)
+    env = GiveWayEnv(num_envs=8, num_robots=2, seed=1, noise=noise)
+    fusion = make_fusion(MapFusionConfig(alpha=1.0), DT, 1)
+    td = env.reset()
+    late = td["info", "map_latency"].reshape(-1)
+    assert set(late.tolist()) == {0, 1}
+    fusion.restart(td[OCCUPANCY], torch.ones(8, dtype=torch.bool))
+    moved = torch.zeros(8, dtype=torch.bool)
+    for _ in range(10):
+        td["agents", "action"] = torch.tensor([0.4, 0.5]).expand(8, 2, 2).clone()
+        td = env.step(td)["next"]
+        out = fusion.step(td[OCCUPANCY], td["agents", "observation", "state"], late)
+        same = (out == td[OCCUPANCY]).flatten(1).all(1)
+        assert same[late == 0].all()
+        moved |= ~same
+    assert moved[late == 1].all()
+    with pytest.raises(ValueError, match="2 steps late"):
+        fusion.step(td[OCCUPANCY], td["agents", "observation", "state"], late + 1)
+    env.close()
+
+
+def test_a_slot_k_steps_late_moves_by_its_last_k_motions():
+    """Latency 2 kept, slots 0 / 1 / 2 steps late: each gets what a filter of its own
+    latency gives it."""
+    occ = (torch.rand(3, 2, 80, 80, generator=torch.Generator().manual_seed(0)) < 0.2).to(
+        torch.uint8
+    )
+    states = [_state(0.5, 0.3 * k, (3, 2)) for k in range(1, 4)]
+    late = torch.tensor([0, 1, 2])
+    mixed = MapFusion(1.0, 2, 0.5, DT)
+    own = [MapFusion(1.0, k, 0.5, DT) for k in range(3)]
+    for f in (mixed, *own):
+        f.restart(occ, torch.ones(3, dtype=torch.bool))
+    for st in states:
+        out = mixed.step(occ, st, late)
+        for k, f in enumerate(own):
+            assert torch.equal(out[k], f.step(occ, st)[k])
