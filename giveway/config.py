@@ -267,6 +267,9 @@ class EvalConfig:
     episodes: int = 32
     gap_width: float = 0.85
     num_envs: int = 16
+    # also evaluate with the training's sensor-noise profile in every episode
+    # (`eval_noisy/*`); the nominal evaluation stays what curves and best.pt use
+    noisy: bool = False
 
 
 @dataclass

@@ -4,3 +4,4 @@ every_batches: 10
 episodes: 32
 gap_width: 0.85
 num_envs: 16
+noisy: false       # also evaluate under the training's noise profile, every episode noisy (eval_noisy/*)

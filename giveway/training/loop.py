@@ -412,6 +412,11 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
         seed=10_000 + cfg.seed,
         device=None,
     )
+    noisy_env = None  # the same episodes with the training's noise profile in every one
+    if cfg.eval.noisy:
+        noise = replace(cfg.env.noise, episode_fraction=1.0)
+        noisy_cfg = replace(periodic_eval_env(cfg.env, cfg.eval), noise=noise)
+        noisy_env = GiveWayEnv(config=noisy_cfg, reward=cfg.reward, seed=10_000 + cfg.seed)
     logger = _make_logger(cfg, run_dir)
     (run_dir / "config.yaml").write_text(OmegaConf.to_yaml(OmegaConf.structured(cfg)))
     runs = resume.get("provenance", []) if resume is not None else []
@@ -434,10 +439,9 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
             },
         )
 
-    def evaluated() -> Any:
+    def evaluated(env: GiveWayEnv) -> Any:
         """The actor as the evaluation runs it (one raw map a step; its own filter, window)."""
-        latency = eval_env.cfg.noise.latency_steps
-        return evaluated_actor(learner.actor, cfg.model, eval_env.dt, latency)
+        return evaluated_actor(learner.actor, cfg.model, env.dt, env.cfg.noise.latency_steps)
 
     total = cfg.algo.total_frames
     bar = tqdm(
@@ -477,7 +481,12 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
                 "frames": counters["frames"],
             }
             if counters["batches"] % cfg.eval.every_batches == 0:
-                res = run_episodes(eval_env, evaluated(), cfg.eval.episodes).as_dict("eval/")
+                res = run_episodes(eval_env, evaluated(eval_env), cfg.eval.episodes).as_dict(
+                    "eval/"
+                )
+                if noisy_env is not None:
+                    noisy = run_episodes(noisy_env, evaluated(noisy_env), cfg.eval.episodes)
+                    metrics |= noisy.as_dict("eval_noisy/")
                 metrics |= res
                 for hook in all_hooks:
                     hook.on_evaluation_end(res)
@@ -520,4 +529,6 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
         bar.close()
         collector.shutdown()
         eval_env.close()
+        if noisy_env is not None:
+            noisy_env.close()
     return run_dir

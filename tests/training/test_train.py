@@ -467,9 +467,10 @@ def test_map_history_trains_on_stacked_maps_and_evaluates_with_its_own_window(tm
 
 
 def test_map_fusion_trains_on_fused_maps_and_ships_with_its_filter(tmp_path):
-    """model.map_fusion.enabled=true on the noisy profile: the collected maps are the fused
-    ones (binary, as the env's), the periodic evaluation runs, and the shipped actor carries
-    its filter into evaluation; a policy trained without one can be run with one."""
+    """model.map_fusion.enabled=true on the noisy profile: the training env fuses the maps
+    (binary, as the env's), both periodic evaluations run (nominal and `eval.noisy`), and the
+    shipped actor carries its filter into evaluation; a policy trained without one can be
+    run with one."""
     from giveway.config import (
         EnvConfig,
         EvaluationConfig,
@@ -496,10 +497,11 @@ def test_map_fusion_trains_on_fused_maps_and_ships_with_its_filter(tmp_path):
             seen.append(batch["agents", "observation", "occupancy"])
 
     run_dir = train(
-        cfg(tmp_path, "model.map_fusion.enabled=true", "env/noise=noisy"), hooks=[Maps()]
+        cfg(tmp_path, "model.map_fusion.enabled=true", "env/noise=noisy", "eval.noisy=true"),
+        hooks=[Maps()],
     )
     assert seen and all(m.dtype == torch.uint8 and m.max() <= 1 for m in seen)
-    assert scalars(run_dir, "eval/success")
+    assert scalars(run_dir, "eval/success") and scalars(run_dir, "eval_noisy/success")
     export_policy(run_dir / "checkpoint.pt", tmp_path / "p.pt")
     env = GiveWayEnv(num_envs=2, num_robots=2, noise=NoiseConfig(latency_steps=1))
     fused = load_policy(tmp_path / "p.pt", env)
