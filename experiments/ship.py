@@ -5,6 +5,7 @@ produced it (command, commit, machine, frames, wall-clock, target reached or not
 
     python experiments/ship.py runs/bootstrap_gap/seed0            # -> the default paths
     python experiments/ship.py runs/a runs/b runs/c   # one run continued in new dirs, oldest first
+    python experiments/ship.py results/training/bootstrap_gap.csv runs/tune  # continued elsewhere
     python experiments/ship.py RUN --policy out/p.pt --results out/ --name bootstrap_gap
     python experiments/ship.py RUN --checkpoint best.pt   # the best periodic evaluation's policy
 """
@@ -62,7 +63,8 @@ def main(argv: list[str] | None = None) -> int:
         "run_dir",
         type=Path,
         nargs="+",
-        help="the run dir, or a chain of them (each resumed from the previous one), oldest first",
+        help="the run dir, or a chain of them (each resumed from the previous one), oldest "
+        "first; the first may be an exported CSV (a committed run whose dirs are gone)",
     )
     ap.add_argument("--policy", type=Path, default=Path("checkpoints/giveway_mappo.pt"))
     ap.add_argument("--results", type=Path, default=Path("results/training"))

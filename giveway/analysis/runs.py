@@ -77,10 +77,15 @@ def load_run(run_dir: RunDirs) -> dict[str, np.ndarray]:
 
     A sequence of run dirs is one run continued in new dirs (each resumed from the previous
     one's checkpoint), oldest first: each dir's rows from the next dir's first frame on are
-    dropped (logged after the checkpoint the next dir resumed from, so not in its lineage)."""
+    dropped (logged after the checkpoint the next dir resumed from, so not in its lineage).
+    An element may be an exported CSV (`export_run`) instead of a dir: the earlier part of
+    a chain whose dirs are gone, e.g. a committed run continued on another machine."""
     dirs = [run_dir] if isinstance(run_dir, str | Path) else list(run_dir)
     per_dir = []
     for one in dirs:
+        if Path(one).suffix == ".csv" and Path(one).is_file():  # an exported run
+            per_dir.append(_exported(Path(one)))
+            continue
         root = _scalars_dir(Path(one))
         per_dir.append(
             {
@@ -106,6 +111,17 @@ def load_run(run_dir: RunDirs) -> dict[str, np.ndarray]:
             col[index[f]] = v
         table[name] = col
     return table
+
+
+def _exported(path: Path) -> dict[str, dict[int, float]]:
+    """An exported CSV as load_run's per-dir series (its empty cells were not logged)."""
+    table = read_csv(path)
+    frames = table["frames"].tolist()
+    return {
+        name: {f: float(v) for f, v in zip(frames, col.tolist(), strict=True) if math.isfinite(v)}
+        for name, col in table.items()
+        if name != "frames"
+    }
 
 
 def _fmt(value: float) -> str:

@@ -73,6 +73,19 @@ def test_a_chain_of_run_dirs_is_one_run(run_dir, tmp_path):
     assert read_csv(out)["train/goal_success"].tolist() == [50.0, 62.5, 80.0, 90.0]
 
 
+def test_an_exported_run_can_begin_a_chain(run_dir, tmp_path):
+    """The committed CSV of a run whose dir is gone, continued in a new dir: the chain is the
+    one the two dirs would give, for the exported columns."""
+    later = tmp_path / "later"
+    _write(later, "train/goal_success", [(12288, 80.0), (16384, 90.0)])
+    _write(later, "eval/success", [(16384, 40.0)])
+    first = export_run(run_dir, tmp_path / "first.csv")
+    a, b = load_run([first, later]), load_run([run_dir, later])
+    assert a["frames"].tolist() == b["frames"].tolist()
+    for name in ("train/goal_success", "eval/success", "curriculum/k_mean"):
+        np.testing.assert_allclose(a[name], b[name], rtol=1e-3)
+
+
 def test_load_run_without_logs_says_so(tmp_path):
     with pytest.raises(FileNotFoundError, match="no scalar logs"):
         load_run(tmp_path)
