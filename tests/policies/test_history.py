@@ -16,24 +16,12 @@ def _env(**kw) -> GiveWayEnv:
     return GiveWayEnv(privileged_info=True, **kw)
 
 
-class _Spy(torch.nn.Module):
-    """Records the occupancy it is given and drives straight ahead."""
-
-    def __init__(self) -> None:
-        super().__init__()
-        self.seen: list[torch.Tensor] = []
-
-    def forward(self, occ: torch.Tensor) -> torch.Tensor:
-        self.seen.append(occ.clone())
-        return torch.tensor([0.75, 0.3]).expand(*occ.shape[:2], 2).clone()
-
-
-def test_catframes_and_windowed_policy_see_the_same_maps_across_resets():
+def test_catframes_and_windowed_policy_see_the_same_maps_across_resets(spy):
     """The window the training's CatFrames builds is the one an evaluated policy keeps:
     oldest first, restarted from the first map when a slot's episode starts (1.5 s
     episodes: every slot resets within the rollout)."""
     frames, steps = 3, 40
-    spy_a, spy_b = _Spy(), _Spy()
+    spy_a, spy_b = spy(), spy()
     trained = TransformedEnv(_env(), map_history_transform(frames))
     pol_a = TensorDictModule(spy_a, in_keys=[OCCUPANCY], out_keys=[("agents", "action")])
     trained.rollout(steps, pol_a, break_when_any_done=False)

@@ -118,24 +118,14 @@ def test_restart_renews_only_the_slots_that_begin_an_episode():
     assert fusion.motions[0][1].abs().sum() == 0 and fusion.motions[0][0].abs().sum() > 0
 
 
-class _Spy(torch.nn.Module):
-    def __init__(self) -> None:
-        super().__init__()
-        self.seen: list[torch.Tensor] = []
-
-    def forward(self, occ: torch.Tensor) -> torch.Tensor:
-        self.seen.append(occ.clone())
-        return torch.tensor([0.75, 0.3]).expand(*occ.shape[:2], 2).clone()
-
-
-def test_the_training_transform_and_the_evaluated_policy_see_the_same_maps():
+def test_the_training_transform_and_the_evaluated_policy_see_the_same_maps(spy):
     """On the training env (the transform, resets through "_reset") and inside the policy
     on a plain env (resets seen from the time): the same fused maps, step by step, across
     episodes (1.5 s episodes: every slot resets within the rollout)."""
     noise = NoiseConfig(name="noisy", dropout=0.1, pose_std=[0.03, 0.02], latency_steps=1)
     kw = {"num_envs": 3, "num_robots": 2, "seed": 4, "episode_seconds": 1.5, "noise": noise}
     cfg = MapFusionConfig(enabled=True)
-    spy_a, spy_b = _Spy(), _Spy()
+    spy_a, spy_b = spy(), spy()
     env_a = GiveWayEnv(privileged_info=True, **kw)
     trained = TransformedEnv(env_a, MapFusionTransform(make_fusion(cfg, DT, 1)))
     pol_a = TensorDictModule(spy_a, in_keys=[OCCUPANCY], out_keys=[("agents", "action")])
@@ -155,10 +145,10 @@ def test_the_training_transform_and_the_evaluated_policy_see_the_same_maps():
     plain.close()
 
 
-def test_fused_policy_needs_the_time():
+def test_fused_policy_needs_the_time(spy):
     env = GiveWayEnv(num_envs=2, num_robots=2)
     pol = FusedPolicy(
-        TensorDictModule(_Spy(), in_keys=[OCCUPANCY], out_keys=[("agents", "action")]),
+        TensorDictModule(spy(), in_keys=[OCCUPANCY], out_keys=[("agents", "action")]),
         MapFusion(0.2, 0, 0.5, DT),
     )
     with pytest.raises(KeyError, match="info', 'time'"):

@@ -436,12 +436,22 @@ def test_critic_can_read_the_bootstrap_weight(tmp_path):
     env.close()
 
 
+def _two_trials(policy_file):
+    """Two evaluation trials of a policy file at 1.5 m, through the one evaluation."""
+    from giveway.config import EnvConfig, EvaluationConfig, PolicyConfig
+    from giveway.evaluation.harness import evaluate
+
+    return evaluate(
+        PolicyConfig(name="mappo", checkpoint=str(policy_file)),
+        EnvConfig(episode_seconds=3.0),
+        EvaluationConfig(gaps=[1.5], trials=2, num_envs=2, progress=False),
+    )
+
+
 def test_map_history_trains_on_stacked_maps_and_evaluates_with_its_own_window(tmp_path):
     """model.map_history=3: the collected batch holds [.., R, 3, 80, 80] maps (CatFrames),
     the periodic evaluation runs, and the shipped actor keeps its own window on a plain env."""
-    from giveway.config import EnvConfig, EvaluationConfig, PolicyConfig
     from giveway.curricula import Hook
-    from giveway.evaluation.harness import evaluate
     from giveway.policies.history import WindowedPolicy
     from giveway.policies.learned import export_policy
 
@@ -458,12 +468,7 @@ def test_map_history_trains_on_stacked_maps_and_evaluates_with_its_own_window(tm
     env = GiveWayEnv(num_envs=2, num_robots=2, privileged_info=True)
     assert isinstance(load_policy(tmp_path / "p.pt", env), WindowedPolicy)
     env.close()
-    res = evaluate(
-        PolicyConfig(name="mappo", checkpoint=str(tmp_path / "p.pt")),
-        EnvConfig(episode_seconds=3.0),
-        EvaluationConfig(gaps=[1.5], trials=2, num_envs=2, progress=False),
-    )
-    assert res["rows"][0]["trials"] == 2
+    assert _two_trials(tmp_path / "p.pt")["rows"][0]["trials"] == 2
 
 
 def test_map_fusion_trains_on_fused_maps_and_ships_with_its_filter(tmp_path):
@@ -472,16 +477,12 @@ def test_map_fusion_trains_on_fused_maps_and_ships_with_its_filter(tmp_path):
     shipped actor carries its filter into evaluation; a policy trained without one can be
     run with one."""
     from giveway.config import (
-        EnvConfig,
-        EvaluationConfig,
         NoiseConfig,
-        PolicyConfig,
         TrainConfig,
         structured,
     )
     from giveway.curricula import Hook
     from giveway.env import make_slot_params
-    from giveway.evaluation.harness import evaluate
     from giveway.policies.learned import export_policy
     from giveway.policies.map_fusion import FusedPolicy, MapFusionTransform
     from giveway.training.loop import _make_env
@@ -507,12 +508,7 @@ def test_map_fusion_trains_on_fused_maps_and_ships_with_its_filter(tmp_path):
     fused = load_policy(tmp_path / "p.pt", env)
     assert isinstance(fused, FusedPolicy) and fused.fusion.latency == 1
     env.close()
-    res = evaluate(
-        PolicyConfig(name="mappo", checkpoint=str(tmp_path / "p.pt")),
-        EnvConfig(episode_seconds=3.0),
-        EvaluationConfig(gaps=[1.5], trials=2, num_envs=2, progress=False),
-    )
-    assert res["rows"][0]["trials"] == 2
+    assert _two_trials(tmp_path / "p.pt")["rows"][0]["trials"] == 2
     plain = train(cfg(tmp_path / "plain"))
     export_policy(plain / "checkpoint.pt", tmp_path / "q.pt")
     env = GiveWayEnv(num_envs=2, num_robots=2)
