@@ -443,9 +443,8 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
         """The actor as the evaluation runs it (one raw map a step; its own filter, window)."""
         return evaluated_actor(learner.actor, cfg.model, env.dt, env.cfg.noise.latency_steps)
 
-    total = cfg.algo.total_frames
     bar = tqdm(
-        total=total,
+        total=cfg.algo.total_frames,
         initial=counters["frames"],
         unit="f",
         disable=not cfg.progress,
@@ -518,8 +517,7 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
                     name += f"_rand{stage[2]:.2f}"
                 checkpoint(run_dir / "milestones" / f"{name}.pt")
                 last_stage = stage
-            out_of_time = cfg.max_minutes is not None and counters["seconds"] > 60 * cfg.max_minutes
-            if counters["frames"] >= total or out_of_time or _STOP.is_set():
+            if _finished(cfg, counters) or _STOP.is_set():  # the rule resume=auto checks too
                 break
             t_collect = time.perf_counter()
     finally:
