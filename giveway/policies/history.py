@@ -61,24 +61,38 @@ class WindowedPolicy(TensorDictModuleBase):
         self.window: torch.Tensor | None = None
 
     def forward(self, td: TensorDictBase) -> TensorDictBase:
-        if ("info", "time") not in td.keys(include_nested=True):
-            raise KeyError(
-                "a policy with a map history reads ('info', 'time') to see episodes start: "
-                "build the env with privileged_info=true"
-            )
+        fresh = episode_starts(td, "a policy with a map history")
         occ = td.get(OCCUPANCY).unsqueeze(-3)  # [E, R, 1, M, M]
-        fresh = td.get(("info", "time")).reshape(-1) <= 1e-6  # [E]
         if self.window is None or self.window.shape[:2] != occ.shape[:2]:
             self.window = occ.repeat_interleave(self.frames, dim=-3)
         else:
             self.window = torch.cat([self.window[:, :, 1:], occ], dim=-3)
             self.window[fresh] = occ[fresh]  # broadcast over the window
-        view = td.copy()
-        view.set(OCCUPANCY, self.window)
-        view = self.policy(view)
-        for key in self.out_keys:
-            td.set(key, view.get(key))
-        return td
+        return act_on_maps(self.policy, td, self.window)
+
+
+def episode_starts(td: TensorDictBase, who: str) -> torch.Tensor:
+    """[E] True where a slot's episode just began (its ``("info", "time")`` is 0): what a
+    policy keeping per-episode state of its own (a window, a fused map) restarts on."""
+    if ("info", "time") not in td.keys(include_nested=True):
+        raise KeyError(
+            f"{who} reads ('info', 'time') to see episodes start, which this tensordict "
+            "lacks (a GiveWayEnv gives it, privileged_info or not)"
+        )
+    return td.get(("info", "time")).reshape(-1) <= 1e-6
+
+
+def act_on_maps(
+    policy: TensorDictModuleBase, td: TensorDictBase, occupancy: torch.Tensor
+) -> TensorDictBase:
+    """`policy`'s actions for `td` as if its maps were `occupancy`: it acts on a shallow
+    copy, so the env's own entries keep their values and shapes."""
+    view = td.copy()
+    view.set(OCCUPANCY, occupancy)
+    view = policy(view)
+    for key in policy.out_keys:
+        td.set(key, view.get(key))
+    return td
 
 
 def widen_history(

@@ -26,8 +26,8 @@ from torchrl.envs import Transform
 from torchrl.envs.transforms.utils import _get_reset
 
 from giveway.config import MapFusionConfig
+from giveway.policies.history import OCCUPANCY, act_on_maps, episode_starts
 
-OCCUPANCY = ("agents", "observation", "occupancy")
 STATE = ("agents", "observation", "state")  # [angular velocity, linear velocity, ...]
 LATENCY = ("info", "map_latency")  # [E, 1] control steps this episode's maps are late
 
@@ -56,13 +56,14 @@ class MapFusion:
         dt: float,
         map_size: int = 80,
         resolution: float = 0.1,
+        per_slot: bool = False,
     ) -> None:
         if latency_steps < 0:
             raise ValueError(f"latency_steps must be >= 0, got {latency_steps}")
         self.alpha, self.latency, self.threshold, self.dt = alpha, latency_steps, threshold, dt
         self.size, self.res = map_size, resolution
         self.fused: torch.Tensor | None = None  # [E, R, M, M] float
-        self.per_slot = False  # read each slot's latency from the env (`make_fusion`)
+        self.per_slot = per_slot  # each slot's latency from the env, at most latency_steps
         self.motions: list[torch.Tensor] = []  # the last steps' motions [E, R, 3], newest last
 
     def _motion(self, state: torch.Tensor) -> torch.Tensor:
@@ -154,9 +155,7 @@ def make_fusion(cfg: MapFusionConfig, dt: float, env_latency_steps: int) -> MapF
     `env_latency_steps`."""
     check_fusion(cfg)
     latency = env_latency_steps if cfg.latency_steps is None else cfg.latency_steps
-    fusion = MapFusion(cfg.alpha, latency, cfg.threshold, dt)
-    fusion.per_slot = cfg.latency_steps is None  # each episode's own latency, from the env
-    return fusion
+    return MapFusion(cfg.alpha, latency, cfg.threshold, dt, per_slot=cfg.latency_steps is None)
 
 
 def _late(fusion: MapFusion, td: TensorDictBase) -> torch.Tensor | None:
@@ -214,16 +213,7 @@ class FusedPolicy(TensorDictModuleBase):
         self.out_keys = list(policy.out_keys)
 
     def forward(self, td: TensorDictBase) -> TensorDictBase:
-        if ("info", "time") not in td.keys(include_nested=True):
-            raise KeyError(
-                "a policy with map fusion reads ('info', 'time') to see episodes start, "
-                "which this tensordict lacks (a GiveWayEnv gives it)"
-            )
-        fresh = td.get(("info", "time")).reshape(-1) <= 1e-6
-        view = td.copy()
-        self.fusion.step(td.get(OCCUPANCY), td.get(STATE), _late(self.fusion, td))
-        view.set(OCCUPANCY, self.fusion.restart(td.get(OCCUPANCY), fresh))
-        view = self.policy(view)
-        for key in self.out_keys:
-            td.set(key, view.get(key))
-        return td
+        fresh = episode_starts(td, "a policy with map fusion")
+        occ = td.get(OCCUPANCY)
+        self.fusion.step(occ, td.get(STATE), _late(self.fusion, td))
+        return act_on_maps(self.policy, td, self.fusion.restart(occ, fresh))
