@@ -18,6 +18,11 @@ from omegaconf.errors import OmegaConfBaseException
 
 T = TypeVar("T")
 
+# The SPEC's "reached the target": a periodic evaluation at the target gap with at least this
+# success %. The training loop records when it first happens; the ablation summary reads it
+# back from the logs.
+TARGET_SUCCESS = 95.0
+
 
 @dataclass
 class NoiseConfig:

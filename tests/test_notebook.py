@@ -172,7 +172,8 @@ def test_notebook_draws_every_figure_from_a_full_results_folder(tmp_path):
 
     outputs, _ = run_notebook(tmp_path)
     assert images(outputs) == 5  # Fig. 5A, 5B, 3B, behaviours, robustness
-    tables = markdown(outputs)
+    summary, *tables = markdown(outputs)
+    assert summary.count("| bootstrap_gap |") == 2 and "`end_to_end`: " in summary
     assert len(tables) == 3 and "*paper: brw*" in tables[0] and "mappo (field)" in tables[1]
     assert "| road | `layout=road` |" in tables[2]
     out = text(outputs)
@@ -194,6 +195,7 @@ def test_notebook_says_what_is_missing(tmp_path, probe):
     outputs, _ = run_notebook(tmp_path / "results")  # the root is found by walking up
     out = text(outputs)
     assert "Fig. 5A: no ablation runs yet" in out
+    assert "Ablation summary: no runs" in out
     assert "table1: results/table1.json not written yet" in out
     assert "table2: results/table2.json not written yet" in out
     assert "frequencies.json not written yet" in out

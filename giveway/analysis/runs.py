@@ -39,7 +39,7 @@ COLUMNS: tuple[str, ...] = (
     "train/entropy",
     "train/kl_approx",
 )
-DIGITS = 4  # significant digits in exported files: plenty for curves, keeps files small
+DIGITS = 5  # significant digits in exported files: plenty for curves, keeps files small
 
 
 def _scalars_dir(run_dir: Path) -> Path:

@@ -23,7 +23,15 @@ from torchrl.envs import Compose, RewardScaling, RewardSum, TransformedEnv, Unar
 from torchrl.record.loggers import Logger, get_logger
 from tqdm import tqdm
 
-from giveway.config import EnvConfig, EvalConfig, NoiseConfig, TrainConfig, replace, structured
+from giveway.config import (
+    TARGET_SUCCESS,
+    EnvConfig,
+    EvalConfig,
+    NoiseConfig,
+    TrainConfig,
+    replace,
+    structured,
+)
 from giveway.curricula import Curriculum, Hook, Slots, make_curriculum
 from giveway.env import GiveWayEnv, make_slot_params
 from giveway.evaluation.rollouts import run_episodes
@@ -489,7 +497,7 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
                 metrics |= res
                 for hook in all_hooks:
                     hook.on_evaluation_end(res)
-                if counters["target_frames"] is None and res["eval/success"] >= 95.0:
+                if counters["target_frames"] is None and res["eval/success"] >= TARGET_SUCCESS:
                     counters["target_frames"] = counters["frames"]
                     metrics["eval/target_reached_minutes"] = counters["seconds"] / 60
                 best = counters["best_eval"]

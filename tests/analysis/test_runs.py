@@ -99,8 +99,8 @@ def test_export_then_read_round_trips(run_dir, tmp_path):
     assert len(rows) == 5  # header + 4 frames values
     i = COLUMNS.index
     assert rows[2][i("train/goal_success")] == "62.5"
-    assert rows[3][i("curriculum/k_mean")] == "361.1"  # 4 significant digits
-    assert rows[1][i("time/minutes")] == "0.07123"
+    assert rows[3][i("curriculum/k_mean")] == "361.12"  # 5 significant digits
+    assert rows[1][i("time/minutes")] == "0.071235"
     assert rows[1][i("eval/success")] == ""  # sparse: empty between evaluations
     assert rows[1][i("train/entropy")] == ""  # not logged by this run at all
 
@@ -109,7 +109,7 @@ def test_export_then_read_round_trips(run_dir, tmp_path):
     assert back["frames"].tolist() == [4096, 8192, 12288, 16384]
     np.testing.assert_array_equal(back["eval/success"], [np.nan, 10.0, np.nan, np.nan])
     assert np.isnan(back["train/kl_approx"]).all()
-    np.testing.assert_allclose(back["curriculum/k_mean"][:3], [400, 380, 361.1])
+    np.testing.assert_allclose(back["curriculum/k_mean"][:3], [400, 380, 361.12])
 
 
 def test_export_keeps_only_the_chosen_columns_and_drops_empty_rows(run_dir, tmp_path):
