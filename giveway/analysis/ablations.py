@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -53,7 +53,9 @@ class RunSummary:
     obstacle_contact: float
 
 
-def _first(table: Mapping[str, np.ndarray], column: str, hit) -> Milestone | None:
+def _first(
+    table: Mapping[str, np.ndarray], column: str, hit: Callable[[float], bool]
+) -> Milestone | None:
     col = table.get(column)
     if col is None:
         return None
