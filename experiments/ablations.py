@@ -32,7 +32,9 @@ def main(argv: list[str] | None = None) -> int:
         f"From the CSVs under `{args.root}` (`python experiments/ablations.py`). Times are the "
         "run's own wall-clock on the 2-core development machine, one training at a time; "
         "evaluations are the periodic deterministic ones at the target gap (32 episodes each); "
-        "RC robot–robot collisions, OC obstacle contacts.\n\n" + markdown(runs)
+        "goal / RC / OC / TO: the share of training episodes "
+        "reaching the goal, with a robot–robot collision, touching an obstacle, timing out.\n\n"
+        + markdown(runs)
     )
     if args.out == "-":
         print(text, end="")

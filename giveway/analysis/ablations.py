@@ -51,6 +51,7 @@ class RunSummary:
     goal_success: float  # training rates, % of the episodes ending in the last batches
     robot_collision: float
     obstacle_contact: float
+    timeout: float
 
 
 def _first(
@@ -100,6 +101,7 @@ def summarise(
         goal_success=_tail_mean(table, "train/goal_success", LAST_BATCHES),
         robot_collision=_tail_mean(table, "train/robot_collision", LAST_BATCHES),
         obstacle_contact=_tail_mean(table, "train/obstacle_contact", LAST_BATCHES),
+        timeout=_tail_mean(table, "train/timeout", LAST_BATCHES),
     )
 
 
@@ -135,7 +137,7 @@ def markdown(summaries: Sequence[RunSummary]) -> str:
         "| curriculum | seed | env-steps / min | bootstrap ended (k = 0) | gap at target "
         f"| first evaluation ≥ {TARGET_SUCCESS:.0f} % "
         f"| last {LAST_EVALS} evaluations, mean (min) % "
-        f"| last {LAST_BATCHES} batches: goal / RC / OC % |",
+        f"| last {LAST_BATCHES} batches: goal / RC / OC / TO % |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for s in summaries:
@@ -147,11 +149,12 @@ def markdown(summaries: Sequence[RunSummary]) -> str:
             if math.isnan(s.last_eval_mean)
             else f"{s.last_eval_mean:.1f} ({s.last_eval_min:.0f})"
         )
+        rates = (s.goal_success, s.robot_collision, s.obstacle_contact, s.timeout)
         lines.append(
             f"| {s.curriculum} | {s.seed} | {s.frames / 1e6:.2f} M / {s.minutes:.1f} "
             f"| {_when(s.bootstrap_done, 'no bootstrap')} | {gap} "
             f"| {_when(s.target_reached, 'at the start')} | {last} "
-            f"| {_pct(s.goal_success)} / {_pct(s.robot_collision)} / {_pct(s.obstacle_contact)} |"
+            f"| {' / '.join(_pct(x) for x in rates)} |"
         )
     lines.append("")
     for c in dict.fromkeys(s.curriculum for s in summaries):
