@@ -19,8 +19,8 @@ import numpy as np
 
 from giveway.analysis.runs import read_csv
 from giveway.config import TARGET_SUCCESS
+from giveway.curricula.curriculum import NAMES as CURRICULA  # the paper's order, Fig. 5A's
 
-CURRICULA = ("bootstrap_gap", "gap_only", "bootstrap_only", "end_to_end")  # Fig. 5A's order
 LAST_EVALS = 10  # "how it ended": the mean and minimum of the last periodic evaluations...
 LAST_BATCHES = 40  # ...and the training episode rates over the last batches
 _SEED_FILE = re.compile(r"seed(\d+)\.csv$")
