@@ -105,18 +105,27 @@ def summarise(
     )
 
 
-def collect(root: str | Path, target_gap: float = 0.85) -> list[RunSummary]:
-    """Every `<root>/<curriculum>/seed<k>.csv`, the paper's curricula first, then by seed."""
+def seed_files(root: str | Path) -> dict[str, list[Path]]:
+    """`<root>/<curriculum>/seed<k>.csv` by curriculum (the paper's first), each by seed."""
     root = Path(root)
     if not root.is_dir():
         raise FileNotFoundError(f"{root}: no ablation results (expected <curriculum>/seed<k>.csv)")
-    found = []
-    for path in sorted(root.glob("*/seed*.csv")):
+    found: dict[str, list[tuple[int, Path]]] = {}
+    for path in root.glob("*/seed*.csv"):
         if m := _SEED_FILE.search(path.name):
-            found.append((path.parent.name, int(m.group(1)), path))
+            found.setdefault(path.parent.name, []).append((int(m.group(1)), path))
     order = {c: i for i, c in enumerate(CURRICULA)}
-    found.sort(key=lambda t: (order.get(t[0], len(order)), t[0], t[1]))
-    return [summarise(read_csv(p), c, s, target_gap) for c, s, p in found]
+    names = sorted(found, key=lambda c: (order.get(c, len(order)), c))
+    return {c: [p for _, p in sorted(found[c])] for c in names}
+
+
+def collect(root: str | Path, target_gap: float = 0.85) -> list[RunSummary]:
+    """A summary of every run under `root` (see `seed_files`), in the same order."""
+    return [
+        summarise(read_csv(p), c, int(_SEED_FILE.search(p.name).group(1)), target_gap)
+        for c, paths in seed_files(root).items()
+        for p in paths
+    ]
 
 
 def _when(m: Milestone | None, start: str) -> str:

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from experiments.ablations import main
-from giveway.analysis.ablations import collect, markdown, summarise
+from giveway.analysis.ablations import collect, markdown, seed_files, summarise
 from giveway.analysis.runs import export_run
 
 NAN = math.nan
@@ -85,6 +85,15 @@ def test_collect_orders_curricula_as_the_paper_and_counts_successes(tmp_path, ca
     assert (tmp_path / "abl" / "summary.md").read_text().count("| bootstrap_gap |") == 2
     assert main(["--root", str(tmp_path / "abl"), "--out", "-"]) == 0
     assert "| end_to_end | 0 |" in capsys.readouterr().out
+
+
+def test_seed_files_sort_seeds_as_numbers_and_curricula_as_the_paper(tmp_path):
+    for curriculum, seed in [("gap_only", 10), ("gap_only", 2), ("mine", 0), ("bootstrap_gap", 0)]:
+        (tmp_path / curriculum).mkdir(exist_ok=True)
+        (tmp_path / curriculum / f"seed{seed}.csv").write_text("frames\n1\n")
+    files = seed_files(tmp_path)
+    assert list(files) == ["bootstrap_gap", "gap_only", "mine"]
+    assert [p.name for p in files["gap_only"]] == ["seed2.csv", "seed10.csv"]
 
 
 def test_missing_root_is_a_clear_error(tmp_path):
