@@ -99,6 +99,25 @@ def _finished(cfg: TrainConfig, counters: dict[str, Any]) -> str | None:
     return None
 
 
+def _final_checkpoint(
+    save: Any, learner: Learner, whole: bool, run_dir: Path, counters: dict[str, Any]
+) -> None:
+    """The checkpoint at the end of `train`, however it ended. A state caught mid-batch (an
+    exception or a second Ctrl-C inside an update) or with non-finite weights would make
+    checkpoint.pt unresumable, so it goes to crash.pt (for inspection) and checkpoint.pt keeps
+    the last whole state, at most `checkpoint_every` batches back."""
+    finite = all(bool(torch.isfinite(p).all()) for p in learner.loss.parameters())
+    if whole and finite:
+        save()
+        return
+    save(run_dir / "crash.pt")
+    why = "non-finite weights" if not finite else "stopped inside a batch"
+    torchrl_logger.warning(
+        f"{why} after {counters['batches']} batches: that state is in {run_dir / 'crash.pt'}; "
+        f"{run_dir / 'checkpoint.pt'} keeps the last whole one (resume from it)"
+    )
+
+
 def request_stop() -> bool:
     """Ask a running `train` to stop after the batch in progress, with a checkpoint (so the
     checkpoint never holds a half-counted batch). True if a stop was already requested."""
@@ -462,8 +481,10 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
     seconds0 = counters["seconds"]
     now = curriculum.log()
     last_stage = _stage(now)
+    whole = True  # between batches: curriculum, counters and weights agree (a resumable state)
     try:
         for batch in collector:
+            whole = False
             t_update = time.perf_counter()
             for hook in all_hooks:
                 hook.on_batch_collected(batch)
@@ -488,6 +509,11 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
                 "frames": counters["frames"],
             }
             if counters["batches"] % cfg.eval.every_batches == 0:
+                # the same episodes at every evaluation (and after a resume): best.pt and the
+                # curves compare policies, not draws
+                eval_env.set_seed(10_000 + cfg.seed)
+                if noisy_env is not None:
+                    noisy_env.set_seed(10_000 + cfg.seed)
                 res = run_episodes(eval_env, evaluated(eval_env), cfg.eval.episodes).as_dict(
                     "eval/"
                 )
@@ -525,11 +551,12 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
                     name += f"_rand{stage[2]:.2f}"
                 checkpoint(run_dir / "milestones" / f"{name}.pt")
                 last_stage = stage
+            whole = True
             if _finished(cfg, counters) or _STOP.is_set():  # the rule resume=auto checks too
                 break
             t_collect = time.perf_counter()
     finally:
-        checkpoint()
+        _final_checkpoint(checkpoint, learner, whole, run_dir, counters)
         for hook in all_hooks:
             hook.on_train_end()
         bar.close()

@@ -382,6 +382,56 @@ def test_user_hooks_are_called_logged_and_checkpointed(tmp_path):
     assert load_checkpoint(run_dir / "checkpoint.pt")["hooks"] == [{"batches": 4}]
 
 
+def test_a_crash_inside_a_batch_keeps_the_last_whole_checkpoint(tmp_path):
+    from giveway.curricula import Hook
+
+    class Crash(Hook):
+        batches = 0
+
+        def on_batch_collected(self, batch):
+            self.batches += 1
+            if self.batches == 3:  # the curriculum has counted this batch; the counters not
+                raise RuntimeError("boom")
+
+    with pytest.raises(RuntimeError, match="boom"):
+        train(cfg(tmp_path), hooks=[Crash()])
+    whole = load_checkpoint(tmp_path / "checkpoint.pt")
+    assert whole["counters"]["batches"] == 2
+    assert (tmp_path / "crash.pt").is_file()
+    resumed = train(cfg(tmp_path, "resume=auto"))
+    assert load_checkpoint(resumed / "checkpoint.pt")["counters"]["frames"] == 256
+
+
+def test_non_finite_weights_never_overwrite_the_checkpoint(tmp_path):
+    from types import SimpleNamespace
+
+    from giveway.training.loop import _final_checkpoint
+
+    saved = []
+    weights = torch.nn.Linear(2, 2)
+    learner = SimpleNamespace(loss=weights)
+    _final_checkpoint(lambda path=None: saved.append(path), learner, True, tmp_path, {"batches": 1})
+    assert saved == [None]  # the default path: checkpoint.pt
+    with torch.no_grad():
+        weights.weight[0, 0] = float("nan")
+    _final_checkpoint(lambda path=None: saved.append(path), learner, True, tmp_path, {"batches": 2})
+    assert saved[-1] == tmp_path / "crash.pt"
+
+
+def test_every_periodic_evaluation_draws_the_same_episodes(tmp_path, monkeypatch):
+    import giveway.training.loop as loop
+
+    states, run = [], loop.run_episodes
+
+    def recording(env, policy, episodes):
+        states.append(repr([g.bit_generator.state for g in env._episode_rng]))
+        return run(env, policy, episodes)
+
+    monkeypatch.setattr(loop, "run_episodes", recording)
+    train(cfg(tmp_path, "eval.every_batches=1"))
+    assert len(states) == 4 and len(set(states)) == 1
+
+
 def test_training_env_scales_rewards_but_logs_spec_units():
     from giveway.config import TrainConfig
     from giveway.env import make_slot_params
