@@ -89,6 +89,7 @@ class Curriculum(Hook):
             "curriculum/gap_max": float(gap.max()),
             "curriculum/C_mean": float(c.mean()),
             "curriculum/C_max": float(c.max()),
+            "curriculum/gap_stale": float(self.gap.stale),
             "curriculum/phase_min": float(phase.min()),
             "curriculum/randomisation_mean": float(self.randomisation.scale.mean()),
             "curriculum/phase_mean": float(phase.mean()),

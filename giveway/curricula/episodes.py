@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import torch
@@ -18,6 +19,7 @@ class Episode:
     obstacle_contact: bool
     timeout: bool
     seconds: float  # episode length
+    gap_width: float = math.nan  # the gap it was drawn at (NaN: not known)
 
 
 def finished_episodes(batch: TensorDictBase) -> list[Episode]:
@@ -37,9 +39,10 @@ def finished_episodes(batch: TensorDictBase) -> list[Episode]:
     reached, collided = pick(("info", "all_reached")), pick(("info", "robot_collision"))
     contact, success = pick(("info", "obstacle_contact")), pick(("info", "success"))
     trunc, secs = pick(("truncated",)), pick(("info", "time"))
+    gaps = pick(("info", "gap_width"))
     return [
-        Episode(int(s), int(t), bool(r and not c), bool(ok), bool(c), bool(o), bool(tr), float(sec))
-        for s, t, r, c, o, ok, tr, sec in zip(
+        Episode(int(s), int(t), bool(r and not c), bool(ok), bool(c), bool(o), bool(tr), sec, g)
+        for s, t, r, c, o, ok, tr, sec, g in zip(
             slot.tolist(),
             step.tolist(),
             reached,
@@ -48,6 +51,7 @@ def finished_episodes(batch: TensorDictBase) -> list[Episode]:
             success,
             trunc,
             secs,
+            gaps,
             strict=True,
         )
     ]

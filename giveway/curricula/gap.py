@@ -2,7 +2,9 @@
 
 A unit's gap curriculum runs once its bootstrap is over (or from the start without one);
 each time the success rule fires the gap narrows one step. The new width reaches the env
-through the `gap_width` slot parameter and applies at each slot's next reset.
+through the `gap_width` slot parameter and applies at each slot's next reset, so the
+episodes still running when the rule fires (drawn at the wider gap) are not counted at the
+new width.
 """
 
 from __future__ import annotations
@@ -37,6 +39,7 @@ class GapHook:
         self.cfg, self.slots, self.counter, self.units = cfg, slots, counter, units
         self.schedule = gap_schedule(cfg) if cfg.enabled else [cfg.target]
         self.level = np.zeros(units, dtype=np.int64)  # index into the schedule
+        self.stale = 0  # episodes not counted: they ran at a width the unit had left
         self._write()
 
     @property
@@ -53,14 +56,22 @@ class GapHook:
     def on_episode(self, unit: int, ep: Episode) -> None:
         if self.at_target[unit]:
             return
+        if abs(ep.gap_width - self.gap[unit]) > 1e-4:  # drawn before the last step (NaN counts)
+            self.stale += 1
+            return
         if self.counter.update(unit, ep.curriculum_success):
             self.level[unit] += 1
             self._write(unit)
 
     def state_dict(self) -> dict[str, Any]:
-        return {"level": self.level.tolist(), "counter": self.counter.state_dict()}
+        return {
+            "level": self.level.tolist(),
+            "counter": self.counter.state_dict(),
+            "stale": self.stale,
+        }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         self.level = np.asarray(state["level"], dtype=np.int64)
         self.counter.load_state_dict(state["counter"])
+        self.stale = int(state.get("stale", 0))
         self._write()

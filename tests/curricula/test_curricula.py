@@ -13,8 +13,8 @@ def slots(n=4, instances=1):
     return Slots([make_slot_params(n, EnvConfig()) for _ in range(instances)])
 
 
-def ep(slot, ok=True, step=0):
-    return Episode(slot, step, ok, ok, not ok, False, False, 10.0)
+def ep(slot, ok=True, step=0, gap=float("nan")):
+    return Episode(slot, step, ok, ok, not ok, False, False, 10.0, gap)
 
 
 def feed(cur, *episodes):
@@ -239,6 +239,7 @@ def test_finished_episodes_in_finishing_order():
     info["all_reached"][1, 1] = info["success"][1, 1] = True
     info["all_reached"][2, 1] = info["robot_collision"][2, 1] = True
     info["time"] = torch.full((e, t, 1), 7.5)
+    info["gap_width"] = torch.full((e, t, 1), 1.3)
     batch = TensorDict(
         {"next": {"done": done, "truncated": done & False, "info": info}}, batch_size=[e, t]
     )
@@ -246,3 +247,17 @@ def test_finished_episodes_in_finishing_order():
     assert [(x.slot, x.step) for x in eps] == [(1, 1), (2, 1), (0, 3)]
     assert [x.curriculum_success for x in eps] == [True, False, False]
     assert eps[1].robot_collision and eps[0].success and eps[0].seconds == 7.5
+    assert eps[0].gap_width == pytest.approx(1.3)
+
+
+def test_episodes_drawn_at_the_wider_gap_do_not_count_at_the_new_one():
+    cfg = CurriculumConfig(name="gap_only")
+    cfg.bootstrap.enabled = False
+    cur = Curriculum(cfg, slots(2))
+    feed(cur, *[ep(0, gap=2.0) for _ in range(5)])
+    assert cur.gap.gap[0] == pytest.approx(1.9)
+    feed(cur, *[ep(0, gap=2.0) for _ in range(5)])  # still running when the rule fired
+    assert cur.gap.gap[0] == pytest.approx(1.9) and cur.gap.stale == 5
+    feed(cur, *[ep(0, gap=1.9) for _ in range(5)])
+    assert cur.gap.gap[0] == pytest.approx(1.8)
+    assert cur.log()["curriculum/gap_stale"] == 5.0
