@@ -23,6 +23,11 @@ class BootstrapHook:
     def __init__(
         self, cfg: BootstrapConfig, slots: Slots, units: int, counter: SuccessCounter
     ) -> None:
+        if cfg.k0 <= 0 or not 0 < cfg.decay < 1 or cfg.k_min < 0:
+            raise ValueError(
+                "curriculum.bootstrap needs k0 > 0, 0 < decay < 1 and k_min >= 0, got "
+                f"k0={cfg.k0}, decay={cfg.decay}, k_min={cfg.k_min}"
+            )
         self.cfg, self.slots, self.counter = cfg, slots, counter
         self.units = units
         self.k = np.full(units, cfg.k0 if cfg.enabled else 0.0)

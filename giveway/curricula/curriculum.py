@@ -110,6 +110,12 @@ class Curriculum(Hook):
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
+        saved = state.get("name", self.cfg.name)
+        if saved != self.cfg.name:
+            raise ValueError(
+                f"its curriculum is {saved!r}, this run's {self.cfg.name!r} "
+                "(resume_curriculum=false keeps the weights and starts this curriculum afresh)"
+            )
         if state["units"] != self.units or state["scope"] != self.cfg.scope:
             raise ValueError(
                 f"checkpoint curriculum has {state['units']} {state['scope']} units; this run "

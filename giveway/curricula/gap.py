@@ -21,6 +21,11 @@ from giveway.curricula.slots import Slots
 
 def gap_schedule(cfg: GapScheduleConfig) -> list[float]:
     """Every width the curriculum visits, from `start` to `target` inclusive."""
+    if cfg.coarse_step <= 0 or cfg.fine_step <= 0:  # the list would never end
+        raise ValueError(
+            "curriculum.gap.coarse_step and .fine_step must be > 0, got "
+            f"{cfg.coarse_step} and {cfg.fine_step}"
+        )
     gaps = [round(cfg.start, 6)]
     while gaps[-1] > cfg.target + 1e-9:
         step = cfg.coarse_step if gaps[-1] > cfg.coarse_until + 1e-9 else cfg.fine_step
@@ -71,7 +76,16 @@ class GapHook:
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        self.level = np.asarray(state["level"], dtype=np.int64)
+        """Levels are saved as indices into the saved run's schedule; a schedule that differs
+        in length (other steps, start or target) cannot place them."""
+        level = np.asarray(state["level"], dtype=np.int64)
+        if level.size and (level.min() < 0 or level.max() >= len(self.schedule)):
+            raise ValueError(
+                f"its gap curriculum stood at step {int(level.max())}, past this run's "
+                f"{len(self.schedule)}-width schedule (curriculum.gap or the curriculum differ; "
+                "resume_curriculum=false starts it afresh)"
+            )
+        self.level = level
         self.counter.load_state_dict(state["counter"])
         self.stale = int(state.get("stale", 0))
         self._write()

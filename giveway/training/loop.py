@@ -32,7 +32,7 @@ from giveway.config import (
     replace,
     structured,
 )
-from giveway.curricula import Curriculum, Hook, Slots, make_curriculum
+from giveway.curricula import Curriculum, Hook, Slots, gap_schedule, make_curriculum
 from giveway.env import GiveWayEnv, make_slot_params
 from giveway.evaluation.rollouts import run_episodes
 from giveway.policies.history import map_history_transform, widen_history
@@ -182,6 +182,20 @@ def check(cfg: TrainConfig) -> None:
         raise ValueError(
             f"algo.collector: unknown collector {a.collector!r}; known: ['single', 'multi_sync']"
         )
+    if a.collector == "multi_sync" and a.workers < 1:
+        raise ValueError(f"algo.workers={a.workers}: multi_sync needs at least 1 worker")
+    for name in ("eval.every_batches", "checkpoint_every"):
+        value = cfg.eval.every_batches if name.startswith("eval") else cfg.checkpoint_every
+        if value < 1:
+            raise ValueError(f"{name}={value}: must be >= 1 (batches)")
+    gaps = gap_schedule(cfg.curriculum.gap) if cfg.curriculum.gap.enabled else []
+    for width in gaps:  # the env checks env.gap_width; the curriculum visits these too
+        try:
+            GiveWayEnv._check_gap(cfg.env, width, cfg.env.gap_offset)
+        except ValueError as err:
+            raise ValueError(
+                f"curriculum.gap visits {width} m, which does not fit: {err}"
+            ) from None
     if cfg.logger.backend not in ("csv", "wandb"):
         raise ValueError(
             f"logger.backend: unknown logger {cfg.logger.backend!r}; known: ['csv', 'wandb']"
@@ -254,7 +268,13 @@ def _set_rng_state(state: dict[str, Any], envs: list[GiveWayEnv]) -> None:
     np.random.set_state(state["numpy"])
     random.setstate(state["python"])
     for env, gens in zip(envs, state["envs"], strict=False):
-        for g, s in zip(env._episode_rng + env._noise_rng, gens, strict=True):
+        mine = env._episode_rng + env._noise_rng
+        if len(gens) != len(mine):
+            raise ValueError(
+                f"it has {len(gens) // 2} env slots' random streams, this run {len(mine) // 2} "
+                "(env.num_envs differs)"
+            )
+        for g, s in zip(mine, gens, strict=True):
             g.bit_generator.state = s
 
 
@@ -404,7 +424,8 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
                 curriculum.load_state_dict(resume["curriculum"])
             for i, hook in enumerate(hooks):
                 hook.load_state_dict(resume.get("hooks", [{}] * len(hooks))[i])
-        except (RuntimeError, ValueError, KeyError) as err:
+            _set_rng_state(resume["rng"], [local_env.base_env])
+        except (RuntimeError, ValueError, KeyError, IndexError) as err:
             raise CheckpointError(
                 f"checkpoint {resume_path} does not fit this config: {str(err).splitlines()[0]}"
             ) from None
@@ -416,7 +437,6 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
                 group["lr"] = cfg.algo.lr
         learner.loss.entropy_coeff = cfg.algo.entropy_coeff
         counters.update(resume["counters"])
-        _set_rng_state(resume["rng"], [local_env.base_env])
 
     kw = dict(
         frames_per_batch=cfg.algo.frames_per_batch * workers,

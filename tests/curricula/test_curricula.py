@@ -76,6 +76,23 @@ def test_bootstrap_k_decays_by_075_after_5_successes_then_gap_starts():
     assert cur.gap.gap[1] == 2.0 and cur.phase[1] == 0  # slot 1 is on its own
 
 
+@pytest.mark.parametrize(
+    "field, value", [("k0", 0.0), ("decay", 1.0), ("decay", 0.0), ("k_min", -1.0)]
+)
+def test_bootstrap_settings_that_never_end_or_never_start_are_refused(field, value):
+    cfg = CurriculumConfig()
+    setattr(cfg.bootstrap, field, value)
+    with pytest.raises(ValueError, match="curriculum.bootstrap needs k0 > 0, 0 < decay < 1"):
+        Curriculum(cfg, slots(2))
+
+
+def test_a_gap_level_past_this_schedule_is_refused():
+    state = Curriculum(CurriculumConfig(), slots(2)).state_dict()
+    state["gap"]["level"] = [13, 20]
+    with pytest.raises(ValueError, match="past this run's 14-width schedule"):
+        Curriculum(CurriculumConfig(), slots(2)).load_state_dict(state)
+
+
 def test_ablation_presets():
     for name, boot, gap, w, g in [
         ("gap_only", False, True, 0.0, 2.0),

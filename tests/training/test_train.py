@@ -216,6 +216,9 @@ def test_executed_action_is_mixed_but_ppo_stores_the_policys(tmp_path):
         (["+algo.learning_rate=1"], "config.algo.learning_rate"),
         (["algo.lr_schedule=cosine"], "algo.lr_schedule: unknown schedule 'cosine'"),
         (["algo.lr_schedule=kl_adaptive", "algo.lr_min=1e-2"], "kl_adaptive needs"),
+        (["eval.every_batches=0"], "eval.every_batches=0: must be >= 1"),
+        (["curriculum.gap.fine_step=0"], "curriculum.gap.coarse_step and .fine_step must be > 0"),
+        (["env=road", "env.gap_offset=0.9"], "curriculum.gap visits 2.0 m, which does not fit"),
     ],
 )
 def test_bad_configs_fail_with_one_clear_line(tmp_path, overrides, message):
@@ -253,6 +256,17 @@ def test_incompatible_checkpoint_is_refused(tmp_path):
                 "model.map_features=32",
             )
         )
+
+
+def test_a_checkpoint_of_another_curriculum_or_slot_count_is_refused_by_name(tmp_path):
+    train(cfg(tmp_path / "a", "curriculum=bootstrap_only"))
+    resume = f"resume={tmp_path / 'a' / 'checkpoint.pt'}"
+    with pytest.raises(CheckpointError, match="its curriculum is 'bootstrap_only'"):
+        train(cfg(tmp_path / "b", resume, "curriculum=bootstrap_gap"))
+    with pytest.raises(CheckpointError, match="env.num_envs differs"):
+        train(cfg(tmp_path / "c", resume, "curriculum=bootstrap_only", "env.num_envs=8"))
+    # the weights alone carry over to another curriculum
+    train(cfg(tmp_path / "d", resume, "curriculum=bootstrap_gap", "resume_curriculum=false"))
 
 
 def test_sigkill_then_resume_loses_at_most_one_interval(tmp_path):
