@@ -21,6 +21,7 @@ from giveway.evaluation.harness import run_trials
 from giveway.evaluation.metrics import Trial
 from giveway.policies.base import V_MAX
 from giveway.policies.registry import make_policy
+from giveway.sim.episode import GOAL_WALL_MARGIN
 from giveway.sim.geometry import Scene, footprint_clearance, footprint_corners
 
 ACTIONS = ("reverse", "stop", "straight")
@@ -83,6 +84,8 @@ def start_layout(sc: ScenarioConfig, env: GiveWayEnv) -> tuple[np.ndarray, np.nd
     else:  # crossing: the leftmost start gets the rightmost goal
         order = np.argsort(-poses[:, 1])
         lat = off + 1.2 * np.linspace(-1, 1, r) if r > 1 else np.array([off])
+        reach = cfg.corridor_width / 2 - GOAL_WALL_MARGIN  # as drawn goals keep from the walls
+        lat = np.clip(lat, -reach, reach)
         goals = np.zeros((r, 2))
         goals[order, 0] = cfg.goal_distance
         goals[order, 1] = lat

@@ -437,6 +437,8 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
                 group["lr"] = cfg.algo.lr
         learner.loss.entropy_coeff = cfg.algo.entropy_coeff
         counters.update(resume["counters"])
+        if Path(resume_path).resolve().parent != run_dir.resolve():
+            counters["best_eval"] = None  # a new run_dir keeps its own best.pt from the start
 
     kw = dict(
         frames_per_batch=cfg.algo.frames_per_batch * workers,

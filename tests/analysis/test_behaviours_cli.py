@@ -82,6 +82,16 @@ def test_fixed_start_crossing_goals_and_scripted_window(quiet_env):
     assert not np.allclose(traj["action"][~window, leader][:5], [-0.5, 0.0])
 
 
+def test_crossing_goals_keep_off_the_road_edges_as_drawn_goals_do(quiet_env):
+    from giveway.evaluation.scenarios import start_layout
+    from giveway.sim.episode import GOAL_WALL_MARGIN
+
+    env = quiet_env(num_envs=1, num_robots=2, gap_width=0.85, layout="road", gap_offset=0.3)
+    _, goals = start_layout(ScenarioConfig(separation=1.2), env)
+    assert abs(goals[:, 1]).max() == pytest.approx(1.5 - GOAL_WALL_MARGIN)
+    assert goals[0, 1] < goals[1, 1]  # still crossing
+
+
 def test_start_that_does_not_fit_is_refused(quiet_env):
     from giveway.evaluation.scenarios import start_layout
 

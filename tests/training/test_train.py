@@ -718,6 +718,16 @@ def test_best_checkpoint_follows_the_periodic_evaluation(tmp_path):
     # the last evaluation that matched the best is the one kept (ties: the later policy)
     last_best = max(i for i, v in enumerate(evals) if v == max(evals))
     assert best["counters"]["batches"] == last_best + 1
+    # continued in another run_dir: that run keeps its own best.pt from its first evaluation
+    more = train(
+        cfg(
+            tmp_path / "more",
+            *short,
+            f"resume={run_dir / 'checkpoint.pt'}",
+            "algo.total_frames=384",
+        )
+    )
+    assert (more / "best.pt").is_file()
     off = train(cfg(tmp_path / "off", *short, "keep_best=false"))
     assert not (off / "best.pt").exists()
 
