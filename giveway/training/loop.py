@@ -203,12 +203,19 @@ def check(cfg: TrainConfig) -> None:
     check_fusion(cfg.model.map_fusion)
 
 
-def _make_env(cfg: TrainConfig, params: Any, seed: int) -> TransformedEnv:
+def _make_env(cfg: TrainConfig, params: Any, seed: int, slot_offset: int = 0) -> TransformedEnv:
     """The training env: episode returns summed in SPEC units (for the logs), then rewards
     scaled for the optimiser (with a +1000 goal, raw values are too large for Adam's steps);
     with `model.map_fusion`, the robot's own fused maps; with `model.map_history`, the
     last maps stacked."""
-    env = GiveWayEnv(config=cfg.env, reward=cfg.reward, seed=seed, slot_params=params, device=None)
+    env = GiveWayEnv(
+        config=cfg.env,
+        reward=cfg.reward,
+        seed=seed,
+        slot_params=params,
+        device=None,
+        slot_offset=slot_offset,
+    )
     key = ("agents", "reward")
     transforms = [
         RewardSum(in_keys=[key], out_keys=[("agents", "episode_reward")]),
@@ -230,13 +237,23 @@ def team_mean(reward: torch.Tensor) -> torch.Tensor:
 
 
 class _EnvFactory:
-    """Picklable env constructor for collector workers."""
+    """Picklable env constructor for collector workers. Worker i holds the global slots
+    i * num_envs ...: its streams are those slots' (disjoint from the other workers')."""
 
-    def __init__(self, cfg: TrainConfig, params: Any, seed: int) -> None:
-        self.cfg, self.params, self.seed = cfg, params, seed
+    def __init__(self, cfg: TrainConfig, params: Any, seed: int, slot_offset: int) -> None:
+        self.cfg, self.params, self.seed, self.slot_offset = cfg, params, seed, slot_offset
 
     def __call__(self) -> TransformedEnv:
-        return _make_env(self.cfg, self.params, self.seed)
+        return _make_env(self.cfg, self.params, self.seed, self.slot_offset)
+
+
+def _worker_seed(cfg: TrainConfig, batches: int) -> int:
+    """The workers' env seed. Their streams live in other processes and are not
+    checkpointed, so a resumed multi_sync run draws fresh ones, seeded from (seed, batches
+    done): reproducible, and not a replay of the episodes its first part already drew."""
+    if batches == 0:
+        return cfg.seed
+    return int(np.random.SeedSequence([cfg.seed, batches]).generate_state(1)[0])
 
 
 def _make_logger(cfg: TrainConfig, run_dir: Path) -> Logger:
@@ -451,7 +468,10 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
     else:
         local_env.close()
         collector = MultiSyncCollector(
-            [_EnvFactory(cfg, p, cfg.seed + 1000 * i) for i, p in enumerate(params)],
+            [
+                _EnvFactory(cfg, p, _worker_seed(cfg, counters["batches"]), i * cfg.env.num_envs)
+                for i, p in enumerate(params)
+            ],
             learner.actor,
             **kw,
         )

@@ -366,6 +366,15 @@ def test_multi_process_collector_feeds_every_workers_slots(tmp_path):
     assert [s for s, _ in scalars(run_dir, "frames")] == [128, 256]
 
 
+def test_resumed_workers_draw_fresh_streams_not_a_replay():
+    from giveway.config import TrainConfig
+    from giveway.training.loop import _worker_seed
+
+    c = TrainConfig(seed=3)
+    assert _worker_seed(c, 0) == 3
+    assert _worker_seed(c, 40) == _worker_seed(c, 40) != _worker_seed(c, 41) != 3
+
+
 def test_user_hooks_are_called_logged_and_checkpointed(tmp_path):
     from giveway.curricula import Hook
 
