@@ -10,7 +10,7 @@ import json
 import random
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -100,7 +100,11 @@ def _finished(cfg: TrainConfig, counters: dict[str, Any]) -> str | None:
 
 
 def _final_checkpoint(
-    save: Any, learner: Learner, whole: bool, run_dir: Path, counters: dict[str, Any]
+    save: Callable[..., None],
+    learner: Learner,
+    whole: bool,
+    run_dir: Path,
+    counters: dict[str, Any],
 ) -> None:
     """The checkpoint at the end of `train`, however it ended. A state caught mid-batch (an
     exception or a second Ctrl-C inside an update) or with non-finite weights would make
