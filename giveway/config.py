@@ -221,6 +221,10 @@ class GapScheduleConfig:
     coarse_step: float = 0.1  # while gap > coarse_until
     coarse_until: float = 1.0
     fine_step: float = 0.05
+    # ours, off: after a step, the episodes still finishing at the width the unit has left
+    # (drawn before the step) are not counted. Off, every finished episode counts (the SPEC's
+    # counter, and every measured run's)
+    skip_stale: bool = False
 
 
 @dataclass

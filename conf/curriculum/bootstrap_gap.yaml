@@ -18,6 +18,7 @@ gap:
   coarse_step: 0.1
   coarse_until: 1.0
   fine_step: 0.05
+  skip_stale: false     # ours: true ignores episodes drawn at the width just left (README, "Choices")
 randomisation:          # ours, off: at the target gap, the share of env.*_spread / heading_noise /
   enabled: false        # layout_mix an episode draws rises start -> 1 by step on clean successes
   start: 0.0

@@ -3,8 +3,8 @@
 A unit's gap curriculum runs once its bootstrap is over (or from the start without one);
 each time the success rule fires the gap narrows one step. The new width reaches the env
 through the `gap_width` slot parameter and applies at each slot's next reset, so the
-episodes still running when the rule fires (drawn at the wider gap) are not counted at the
-new width.
+episodes still running when the rule fires were drawn at the wider gap; with
+`curriculum.gap.skip_stale` they are not counted at the new width.
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ class GapHook:
         self.cfg, self.slots, self.counter, self.units = cfg, slots, counter, units
         self.schedule = gap_schedule(cfg) if cfg.enabled else [cfg.target]
         self.level = np.zeros(units, dtype=np.int64)  # index into the schedule
-        self.stale = 0  # episodes not counted: they ran at a width the unit had left
+        self.stale = 0  # episodes that ran at a width the unit had left (skipped: skip_stale)
         self._write()
 
     @property
@@ -61,9 +61,10 @@ class GapHook:
     def on_episode(self, unit: int, ep: Episode) -> None:
         if self.at_target[unit]:
             return
-        if abs(ep.gap_width - self.gap[unit]) > 1e-4:  # drawn before the last step (NaN counts)
+        if abs(ep.gap_width - self.gap[unit]) > 1e-4:  # drawn before the last step (NaN: not known)
             self.stale += 1
-            return
+            if self.cfg.skip_stale:
+                return
         if self.counter.update(unit, ep.curriculum_success):
             self.level[unit] += 1
             self._write(unit)

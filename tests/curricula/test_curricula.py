@@ -267,14 +267,20 @@ def test_finished_episodes_in_finishing_order():
     assert eps[0].gap_width == pytest.approx(1.3)
 
 
-def test_episodes_drawn_at_the_wider_gap_do_not_count_at_the_new_one():
+@pytest.mark.parametrize("skip", [False, True])
+def test_episodes_drawn_at_the_wider_gap_count_at_the_new_one_unless_skipped(skip):
     cfg = CurriculumConfig(name="gap_only")
     cfg.bootstrap.enabled = False
+    cfg.gap.skip_stale = skip
     cur = Curriculum(cfg, slots(2))
     feed(cur, *[ep(0, gap=2.0) for _ in range(5)])
     assert cur.gap.gap[0] == pytest.approx(1.9)
     feed(cur, *[ep(0, gap=2.0) for _ in range(5)])  # still running when the rule fired
-    assert cur.gap.gap[0] == pytest.approx(1.9) and cur.gap.stale == 5
+    assert cur.gap.stale == 5
+    if not skip:  # the SPEC's counter: every finished episode counts
+        assert cur.gap.gap[0] == pytest.approx(1.8)
+        return
+    assert cur.gap.gap[0] == pytest.approx(1.9)
     feed(cur, *[ep(0, gap=1.9) for _ in range(5)])
     assert cur.gap.gap[0] == pytest.approx(1.8)
     assert cur.log()["curriculum/gap_stale"] == 5.0
