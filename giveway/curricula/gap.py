@@ -61,7 +61,8 @@ class GapHook:
     def on_episode(self, unit: int, ep: Episode) -> None:
         if self.at_target[unit]:
             return
-        if abs(ep.gap_width - self.gap[unit]) > 1e-4:  # drawn before the last step (NaN: not known)
+        width = self.schedule[self.level[unit]]  # not `self.gap`: it builds every unit's array
+        if abs(ep.gap_width - width) > 1e-4:  # drawn before the last step (NaN: not known)
             self.stale += 1
             if self.cfg.skip_stale:
                 return
