@@ -238,10 +238,10 @@ class GiveWayEnv(EnvBase):
                 f"env.layout_mix / env.corridor_width_spread: the narrowest corridor drawn "
                 f"({narrowest:.2f} m) cannot fit the start separation: {err}"
             ) from None
-        GiveWayEnv._check_gap(cfg, cfg.gap_width, cfg.gap_offset)
+        GiveWayEnv.check_gap(cfg, cfg.gap_width, cfg.gap_offset)
 
     @staticmethod
-    def _check_gap(cfg: EnvConfig, width: float, offset: float) -> None:
+    def check_gap(cfg: EnvConfig, width: float, offset: float) -> None:
         """The gap must fit inside the corridor of every layout an episode may draw (at its
         nominal width: a width spread never narrows it below the gap + 0.2 m)."""
         for layout in cfg.layout_mix or [cfg.layout]:
@@ -630,7 +630,7 @@ class GiveWayEnv(EnvBase):
             for width, offset in zip(
                 new["gap_width"].tolist(), new["gap_offset"].tolist(), strict=True
             ):
-                self._check_gap(self.cfg, width, offset)
+                self.check_gap(self.cfg, width, offset)
         scale = new["randomisation"]
         if "randomisation" in values and not bool(((scale >= 0) & (scale <= 1)).all()):
             raise ValueError(

@@ -195,7 +195,7 @@ def check(cfg: TrainConfig) -> None:
     gaps = gap_schedule(cfg.curriculum.gap) if cfg.curriculum.gap.enabled else []
     for width in gaps:  # the env checks env.gap_width; the curriculum visits these too
         try:
-            GiveWayEnv._check_gap(cfg.env, width, cfg.env.gap_offset)
+            GiveWayEnv.check_gap(cfg.env, width, cfg.env.gap_offset)
         except ValueError as err:
             raise ValueError(
                 f"curriculum.gap visits {width} m, which does not fit: {err}"
