@@ -263,6 +263,7 @@ class GiveWayEnv(EnvBase):
         self.noisy = np.ones(n, dtype=bool)  # this episode has the profile's noise
         self.false_positive = np.zeros(n)
         self.gap = np.zeros((n, 2), dtype=np.float32)  # width, offset of each slot's scene
+        self.share = np.ones(n, dtype=np.float32)  # `randomisation` slot parameter at reset
         self.obs_state = np.zeros((n, r, STATE_DIM), dtype=np.float32)
         self.obs_map = np.zeros((n, r, MAP_SIZE, MAP_SIZE), dtype=np.uint8)
         self._map_history: list[np.ndarray] = []
@@ -283,6 +284,9 @@ class GiveWayEnv(EnvBase):
         info = Composite(
             gap_width=Unbounded((n, 1)),
             gap_offset=Unbounded((n, 1)),
+            # the `randomisation` slot parameter this episode was drawn at (an episode outside
+            # env.randomised_fraction drew none of it): the randomisation curriculum's record
+            randomisation=Unbounded((n, 1)),
             time=Unbounded((n, 1)),  # seconds since the episode began
             # control steps this episode's maps are late (the sensor's known delay: a robot's
             # map filter may compensate it, `model.map_fusion`)
@@ -383,7 +387,8 @@ class GiveWayEnv(EnvBase):
         randomised = True
         if cfg.randomised_fraction < 1.0:  # the noise stream, as for `noise.episode_fraction`
             randomised = bool(self._noise_rng[e].random() < cfg.randomised_fraction)
-        scale = float(self.slot_params["randomisation"][e]) * randomised
+        self.share[e] = float(self.slot_params["randomisation"][e])
+        scale = float(self.share[e]) * randomised
         scene = self._scene_for(e, rng if randomised else None, scale)
         start = _spread(rng, cfg.start_distance, cfg.start_distance_spread * scale)
         goal = _spread(rng, cfg.goal_distance, cfg.goal_distance_spread * scale)
@@ -599,6 +604,7 @@ class GiveWayEnv(EnvBase):
             "info": {
                 "gap_width": t(self.gap[:, 0:1].copy()),
                 "gap_offset": t(self.gap[:, 1:2].copy()),
+                "randomisation": t(self.share[:, None].copy()),
                 "time": t((self.steps * self.dt)[:, None].astype(np.float32)),
                 "map_latency": t(self.noisy[:, None] * np.int64(self.cfg.noise.latency_steps)),
                 "robot_collision": t(self.robot_collision[:, None].copy()),

@@ -358,7 +358,8 @@ def test_randomised_fraction_mixes_nominal_and_randomised_episodes():
 def test_randomisation_slot_parameter_scales_the_spreads():
     """The `randomisation` slot parameter (the randomisation curriculum's output): 0 draws
     the nominal scene and starts, 1 (the default) the env's spreads in full, 0.3 a layout
-    from the mix about 0.3 of the time and at most 0.3 of each spread."""
+    from the mix about 0.3 of the time and at most 0.3 of each spread. Each episode reports
+    the share it was drawn at, for the curriculum to tell the stale ones."""
 
     def draws(scale, episodes=10):
         env = GiveWayEnv(
@@ -374,7 +375,10 @@ def test_randomisation_slot_parameter_scales_the_spreads():
             env.set_slot_params(randomisation=scale)
         out = []
         for _ in range(episodes):
-            info = env.reset()["agents", "info"]
+            td = env.reset()
+            share = td["info", "randomisation"]
+            assert share.shape == (4, 1) and (share == (1.0 if scale is None else scale)).all()
+            info = td["agents", "info"]
             for e, scene in enumerate(env.scenes):
                 pose = info["pose"][e]
                 out.append(

@@ -92,6 +92,7 @@ class Curriculum(Hook):
             "curriculum/gap_stale": float(self.gap.stale),
             "curriculum/phase_min": float(phase.min()),
             "curriculum/randomisation_mean": float(self.randomisation.scale.mean()),
+            "curriculum/randomisation_stale": float(self.randomisation.stale),
             "curriculum/phase_mean": float(phase.mean()),
         }
         for i, name in enumerate(PHASES):

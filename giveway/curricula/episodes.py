@@ -20,6 +20,7 @@ class Episode:
     timeout: bool
     seconds: float  # episode length
     gap_width: float = math.nan  # the gap it was drawn at (NaN: not known)
+    randomisation: float = math.nan  # the randomisation share it was drawn at (NaN: not known)
 
 
 def finished_episodes(batch: TensorDictBase) -> list[Episode]:
@@ -39,10 +40,10 @@ def finished_episodes(batch: TensorDictBase) -> list[Episode]:
     reached, collided = pick(("info", "all_reached")), pick(("info", "robot_collision"))
     contact, success = pick(("info", "obstacle_contact")), pick(("info", "success"))
     trunc, secs = pick(("truncated",)), pick(("info", "time"))
-    gaps = pick(("info", "gap_width"))
+    gaps, shares = pick(("info", "gap_width")), pick(("info", "randomisation"))
     return [
-        Episode(int(s), int(t), bool(r and not c), bool(ok), bool(c), bool(o), bool(tr), sec, g)
-        for s, t, r, c, o, ok, tr, sec, g in zip(
+        Episode(int(s), int(t), bool(r and not c), bool(ok), bool(c), bool(o), bool(tr), sec, g, a)
+        for s, t, r, c, o, ok, tr, sec, g, a in zip(
             slot.tolist(),
             step.tolist(),
             reached,
@@ -52,6 +53,7 @@ def finished_episodes(batch: TensorDictBase) -> list[Episode]:
             trunc,
             secs,
             gaps,
+            shares,
             strict=True,
         )
     ]

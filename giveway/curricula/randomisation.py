@@ -9,7 +9,8 @@ the share rises one `step`, up to 1; with `window_rate_down` (window rule only),
 at or below that rate steps it back down, so the share follows what the policy can do
 (automatic domain randomisation, one knob). It reaches the env through the `randomisation`
 slot parameter, at each slot's next reset, so after a step the episodes still running (one
-a slot) are not counted: they were drawn at the old share.
+a slot) finish at the old share: each episode carries the share it was drawn at (the env's
+("info", "randomisation")), and one drawn at another share than its unit's now is not counted.
 """
 
 from __future__ import annotations
@@ -36,8 +37,7 @@ class RandomisationHook:
             self._check(cfg, counter)
         self.top = math.ceil((1.0 - cfg.start) / cfg.step - 1e-9) if cfg.enabled else 0
         self.level = np.zeros(units, dtype=np.int64)  # steps above `start`
-        # episodes of each unit still to skip: drawn before its last step
-        self.stale = np.zeros(units, dtype=np.int64)
+        self.stale = 0  # episodes not counted: drawn at a share their unit had left
         self._write()
 
     @staticmethod
@@ -66,15 +66,14 @@ class RandomisationHook:
 
     def _move(self, unit: int, by: int) -> None:
         self.level[unit] += by
-        self.stale[unit] = self.slots.size if self.units == 1 else 1
         self._write(unit)
 
     def on_episode(self, unit: int, ep: Episode) -> None:
         """One finished episode of a unit at the target gap."""
         if not self.cfg.enabled:
             return
-        if self.stale[unit] > 0:
-            self.stale[unit] -= 1
+        if abs(ep.randomisation - self.scale[unit]) > 1e-4:  # drawn before the last step
+            self.stale += 1  # (NaN: not known, counted)
             return
         down = self.cfg.window_rate_down
         if self.level[unit] >= self.top and down is None:
@@ -94,7 +93,7 @@ class RandomisationHook:
         return {
             "enabled": self.cfg.enabled,
             "scale": self.scale.tolist(),
-            "stale": self.stale.tolist(),
+            "stale": self.stale,
             "counter": self.counter.state_dict(),
         }
 
@@ -107,6 +106,7 @@ class RandomisationHook:
         steps = np.ceil((was - self.cfg.start) / self.cfg.step - 1e-9)  # off-grid: up
         self.level = np.clip(steps, 0, self.top)
         self.level = self.level.astype(np.int64)
-        self.stale = np.asarray(state.get("stale", [0] * self.units), dtype=np.int64)
+        stale = state.get("stale", 0)  # a list in older checkpoints: a countdown, not a count
+        self.stale = stale if isinstance(stale, int) else 0
         self.counter.load_state_dict(state["counter"])
         self._write()

@@ -13,8 +13,8 @@ def slots(n=4, instances=1):
     return Slots([make_slot_params(n, EnvConfig()) for _ in range(instances)])
 
 
-def ep(slot, ok=True, step=0, gap=float("nan")):
-    return Episode(slot, step, ok, ok, not ok, False, False, 10.0, gap)
+def ep(slot, ok=True, step=0, gap=float("nan"), share=float("nan")):
+    return Episode(slot, step, ok, ok, not ok, False, False, 10.0, gap, share)
 
 
 def feed(cur, *episodes):
@@ -163,11 +163,12 @@ def test_randomisation_rises_at_the_target_on_clean_successes_only():
     feed(cur, *[ep(0) for _ in range(5)])
     assert cur.randomisation.scale.tolist() == [0.4, 0.0]
     assert s.get("randomisation").tolist() == [0.4, 0.0]
-    # per slot, the one episode running at the step is skipped: 0.8 after 1 + 5 more
-    feed(cur, *[ep(0) for _ in range(5)])
-    assert cur.randomisation.scale[0] == pytest.approx(0.4)
-    feed(cur, ep(0))
+    # the episode running at the step was drawn at 0: not counted; 0.8 after 5 drawn at 0.4
+    feed(cur, ep(0, share=0.0), *[ep(0, share=0.4) for _ in range(4)])
+    assert cur.randomisation.scale[0] == pytest.approx(0.4) and cur.randomisation.stale == 1
+    feed(cur, ep(0, share=0.4))
     assert cur.randomisation.scale[0] == pytest.approx(0.8)
+    assert cur.log()["curriculum/randomisation_stale"] == 1.0
     feed(cur, *[ep(0) for _ in range(12)])
     assert cur.randomisation.scale[0] == 1.0  # capped
     assert cur.log()["curriculum/randomisation_mean"] == pytest.approx(0.5)
@@ -192,25 +193,27 @@ def test_randomisation_rises_at_the_target_on_clean_successes_only():
     Curriculum(quiet, slots(1))
 
 
-def test_randomisation_skips_the_episodes_drawn_before_a_step_in_global_scope():
-    """One unit over 6 slots: after a step the next 6 episodes (one running in each slot at
-    the step) are not counted, so the next window holds only episodes of the new share."""
+def test_randomisation_counts_only_episodes_drawn_at_the_units_share_in_global_scope():
+    """One unit over 6 slots: after a step, the episodes still drawn at the old share (one
+    running in each slot at the step, or more: a slot may finish twice before another once)
+    are not counted, so the next window holds only episodes of the new share."""
     cfg = at_target(step=0.5)
     cfg.scope = "global"
     cur = Curriculum(cfg, slots(3, instances=2))
-    feed(cur, *[ep(i % 6) for i in range(10)])
-    assert cur.randomisation.scale[0] == 0.5 and cur.randomisation.stale[0] == 6
-    feed(cur, *[ep(i % 6) for i in range(15)])  # 6 skipped, 9 counted: no step yet
+    feed(cur, *[ep(i % 6, share=0.0) for i in range(10)])
     assert cur.randomisation.scale[0] == 0.5
-    feed(cur, ep(0))
+    feed(cur, *[ep(i % 6, share=0.0) for i in range(7)])  # slot 0 twice
+    feed(cur, *[ep(i % 6, share=0.5) for i in range(9)])
+    assert cur.randomisation.scale[0] == 0.5 and cur.randomisation.stale == 7
+    feed(cur, ep(0, share=0.5))
     assert cur.randomisation.scale[0] == 1.0
 
 
 def test_randomisation_steps_down_with_window_rate_down_never_below_start():
     cur = Curriculum(at_target(start=0.2, window_rate_down=0.3), slots(1))
-    feed(cur, *[ep(0) for _ in range(21)])  # two clean windows (one episode skipped between)
+    feed(cur, *[ep(0) for _ in range(20)])  # two clean windows
     assert cur.randomisation.scale[0] == pytest.approx(0.4)
-    feed(cur, ep(0))  # the skipped one
+    feed(cur, ep(0, share=0.3))  # drawn before the step: not counted
     feed(cur, *[ep(0, ok=i % 2 == 0) for i in range(10)])  # 5 of 10: between, nothing
     assert cur.randomisation.scale[0] == pytest.approx(0.4)
     feed(cur, *[ep(0, ok=i == 0) for i in range(7)])  # the window: 3 of the last 10 = 0.3
@@ -257,6 +260,7 @@ def test_finished_episodes_in_finishing_order():
     info["all_reached"][2, 1] = info["robot_collision"][2, 1] = True
     info["time"] = torch.full((e, t, 1), 7.5)
     info["gap_width"] = torch.full((e, t, 1), 1.3)
+    info["randomisation"] = torch.full((e, t, 1), 0.25)
     batch = TensorDict(
         {"next": {"done": done, "truncated": done & False, "info": info}}, batch_size=[e, t]
     )
@@ -264,7 +268,7 @@ def test_finished_episodes_in_finishing_order():
     assert [(x.slot, x.step) for x in eps] == [(1, 1), (2, 1), (0, 3)]
     assert [x.curriculum_success for x in eps] == [True, False, False]
     assert eps[1].robot_collision and eps[0].success and eps[0].seconds == 7.5
-    assert eps[0].gap_width == pytest.approx(1.3)
+    assert eps[0].gap_width == pytest.approx(1.3) and eps[0].randomisation == 0.25
 
 
 @pytest.mark.parametrize("skip", [False, True])
