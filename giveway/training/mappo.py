@@ -1,11 +1,13 @@
 """MAPPO from TorchRL parts: MAPPOLoss (clipped PPO with a centralised critic), its default
 MultiAgentGAE, RunningValueNorm on the critic targets, and a replay buffer that samples each
-batch's robot-steps without replacement. Nothing here is a hand-written loss or advantage.
+batch's robot-steps without replacement; `update` runs the PPO epochs over a collected
+batch. Nothing here is a hand-written loss or advantage.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import torch
 from torchrl.data import LazyTensorStorage, ReplayBuffer
@@ -64,3 +66,58 @@ def make_learner(model: ModelConfig, algo: AlgoConfig, env: EnvBase) -> Learner:
         batch_size=max(1, algo.minibatch_size // env.num_robots),
     )
     return Learner(actor, critic, loss, optimizer, buffer)
+
+
+LOSS_KEYS = (
+    "loss_objective",
+    "loss_critic",
+    "loss_entropy",
+    "entropy",
+    "kl_approx",
+    "clip_fraction",
+)
+
+
+def adapt_lr(optimizer: torch.optim.Optimizer, kl: float, algo: AlgoConfig) -> None:
+    """KL-adaptive step size: shrink it when a minibatch moved the policy too far, grow it
+    when the policy hardly moved."""
+    a = algo
+    for group in optimizer.param_groups:
+        if kl > 2.0 * a.desired_kl:
+            group["lr"] = max(group["lr"] / 1.5, a.lr_min)
+        elif kl < a.desired_kl / 2.0:
+            group["lr"] = min(group["lr"] * 1.5, a.lr_max)
+
+
+def update(learner: Learner, batch: Any, algo: AlgoConfig) -> dict[str, float]:
+    """GAE, then PPO epochs over minibatches sampled without replacement."""
+    with torch.no_grad():
+        learner.loss.value_estimator(batch)
+    learner.buffer.empty()
+    learner.buffer.extend(batch.reshape(-1))
+    n_mb = max(1, batch.numel() // learner.buffer.batch_size)
+    sums = dict.fromkeys(LOSS_KEYS, 0.0)
+    steps, kl = 0, 0.0
+    for _ in range(algo.epochs):
+        for _ in range(n_mb):
+            out = learner.loss(learner.buffer.sample())
+            total = out["loss_objective"] + out["loss_critic"] + out["loss_entropy"]
+            learner.optimizer.zero_grad(set_to_none=True)
+            total.backward()
+            torch.nn.utils.clip_grad_norm_(learner.loss.parameters(), algo.max_grad_norm)
+            learner.optimizer.step()
+            steps += 1
+            for k in LOSS_KEYS:
+                sums[k] += float(out[k].detach().mean()) if k in out.keys() else 0.0
+            kl = float(out["kl_approx"].detach().mean())
+            if algo.lr_schedule == "kl_adaptive":
+                adapt_lr(learner.optimizer, kl, algo)
+            if algo.target_kl is not None and kl > algo.target_kl:
+                break  # the policy moved far enough from the one that collected the batch
+        else:
+            continue
+        break
+    out_metrics = {f"train/{k}": v / steps for k, v in sums.items()}
+    out_metrics["train/epochs_run"] = steps / n_mb
+    out_metrics["train/lr"] = learner.optimizer.param_groups[0]["lr"]
+    return out_metrics

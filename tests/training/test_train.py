@@ -168,7 +168,7 @@ def test_resume_can_restart_the_curriculum_under_new_randomisation(tmp_path):
 
 def test_the_periodic_evaluation_is_the_nominal_task():
     from giveway.config import EnvConfig, EvalConfig, NoiseConfig
-    from giveway.training.loop import periodic_eval_env
+    from giveway.training.periodic_eval import periodic_eval_env
 
     noisy = NoiseConfig(name="noisy", dropout=0.15, pose_std=[0.03, 0.02], latency_steps=1)
     train_env = EnvConfig(
@@ -368,11 +368,11 @@ def test_multi_process_collector_feeds_every_workers_slots(tmp_path):
 
 def test_resumed_workers_draw_fresh_streams_not_a_replay():
     from giveway.config import TrainConfig
-    from giveway.training.loop import _worker_seed
+    from giveway.training.envs import worker_seed
 
     c = TrainConfig(seed=3)
-    assert _worker_seed(c, 0) == 3
-    assert _worker_seed(c, 40) == _worker_seed(c, 40) != _worker_seed(c, 41) != 3
+    assert worker_seed(c, 0) == 3
+    assert worker_seed(c, 40) == worker_seed(c, 40) != worker_seed(c, 41) != 3
 
 
 def test_user_hooks_are_called_logged_and_checkpointed(tmp_path):
@@ -442,15 +442,15 @@ def test_non_finite_weights_never_overwrite_the_checkpoint(tmp_path):
 
 
 def test_every_periodic_evaluation_draws_the_same_episodes(tmp_path, monkeypatch):
-    import giveway.training.loop as loop
+    import giveway.training.periodic_eval as periodic
 
-    states, run = [], loop.run_episodes
+    states, run = [], periodic.run_episodes
 
     def recording(env, policy, episodes):
         states.append(repr([g.bit_generator.state for g in env._episode_rng]))
         return run(env, policy, episodes)
 
-    monkeypatch.setattr(loop, "run_episodes", recording)
+    monkeypatch.setattr(periodic, "run_episodes", recording)
     train(cfg(tmp_path, "eval.every_batches=1"))
     assert len(states) == 4 and len(set(states)) == 1
 
@@ -458,10 +458,10 @@ def test_every_periodic_evaluation_draws_the_same_episodes(tmp_path, monkeypatch
 def test_training_env_scales_rewards_but_logs_spec_units():
     from giveway.config import TrainConfig
     from giveway.env import make_slot_params
-    from giveway.training.loop import _make_env
+    from giveway.training.envs import make_env
 
     c = TrainConfig()
-    env = _make_env(c, make_slot_params(c.env.num_envs, c.env), 0)
+    env = make_env(c, make_slot_params(c.env.num_envs, c.env), 0)
     td = env.rand_step(env.reset())
     assert torch.allclose(td["next", "agents", "reward"], torch.tensor(-0.1 * 0.001), atol=4e-5)
     assert torch.allclose(td["next", "agents", "episode_reward"], torch.tensor(-0.1), atol=0.04)
@@ -472,11 +472,11 @@ def test_team_reward_gives_each_robot_the_mean_but_logs_stay_per_robot():
 
     from giveway.config import TrainConfig, replace
     from giveway.env import make_slot_params
-    from giveway.training.loop import _make_env
+    from giveway.training.envs import make_env
 
     c = TrainConfig()
     c.algo = replace(c.algo, team_reward=True)
-    env = _make_env(c, make_slot_params(c.env.num_envs, c.env), 0)
+    env = make_env(c, make_slot_params(c.env.num_envs, c.env), 0)
     # one robot on the goal step (+1000), the other scraping a wall (-0.1 - 0.03)
     reward = torch.tensor([[1000.0], [-0.13]]).expand(c.env.num_envs, 2, 1)
     td = TensorDict({("agents", "reward"): reward.clone()}, batch_size=[c.env.num_envs])
@@ -558,10 +558,10 @@ def test_map_fusion_trains_on_fused_maps_and_ships_with_its_filter(tmp_path):
     from giveway.env import make_slot_params
     from giveway.policies.learned import export_policy
     from giveway.policies.map_fusion import FusedPolicy, MapFusionTransform
-    from giveway.training.loop import _make_env
+    from giveway.training.envs import make_env
 
     c = structured(TrainConfig, cfg(tmp_path, "model.map_fusion.enabled=true"), "config")
-    env = _make_env(c, make_slot_params(c.env.num_envs, c.env), 0)
+    env = make_env(c, make_slot_params(c.env.num_envs, c.env), 0)
     assert any(isinstance(t, MapFusionTransform) for t in env.transform)
     env.close()
     seen = []
@@ -668,19 +668,19 @@ def test_shipping_a_run_without_checkpoint_is_one_error_line(tmp_path):
 
 def test_kl_adaptive_lr_shrinks_on_large_kl_grows_on_small_within_bounds(tmp_path):
     from giveway.config import TrainConfig, structured
-    from giveway.training.loop import _adapt_lr
+    from giveway.training.mappo import adapt_lr
 
     c = structured(TrainConfig, cfg(tmp_path, "algo.lr_schedule=kl_adaptive"), "config")
     opt = torch.optim.SGD([torch.nn.Parameter(torch.zeros(1))], lr=1e-4)
-    _adapt_lr(opt, kl=0.05, cfg=c)  # > 2 x desired 0.01
+    adapt_lr(opt, kl=0.05, algo=c.algo)  # > 2 x desired 0.01
     assert opt.param_groups[0]["lr"] == pytest.approx(1e-4 / 1.5)
-    _adapt_lr(opt, kl=0.01, cfg=c)  # within [desired / 2, 2 x desired]: unchanged
+    adapt_lr(opt, kl=0.01, algo=c.algo)  # within [desired / 2, 2 x desired]: unchanged
     assert opt.param_groups[0]["lr"] == pytest.approx(1e-4 / 1.5)
     for _ in range(40):
-        _adapt_lr(opt, kl=0.0, cfg=c)
+        adapt_lr(opt, kl=0.0, algo=c.algo)
     assert opt.param_groups[0]["lr"] == pytest.approx(1e-3)  # lr_max
     for _ in range(40):
-        _adapt_lr(opt, kl=1.0, cfg=c)
+        adapt_lr(opt, kl=1.0, algo=c.algo)
     assert opt.param_groups[0]["lr"] == pytest.approx(1e-5)  # lr_min
     run = train(cfg(tmp_path, "algo.lr_schedule=kl_adaptive"))
     lrs = [v for _, v in scalars(run, "train/lr")]
