@@ -81,12 +81,11 @@ LOSS_KEYS = (
 def adapt_lr(optimizer: torch.optim.Optimizer, kl: float, algo: AlgoConfig) -> None:
     """KL-adaptive step size: shrink it when a minibatch moved the policy too far, grow it
     when the policy hardly moved."""
-    a = algo
     for group in optimizer.param_groups:
-        if kl > 2.0 * a.desired_kl:
-            group["lr"] = max(group["lr"] / 1.5, a.lr_min)
-        elif kl < a.desired_kl / 2.0:
-            group["lr"] = min(group["lr"] * 1.5, a.lr_max)
+        if kl > 2.0 * algo.desired_kl:
+            group["lr"] = max(group["lr"] / 1.5, algo.lr_min)
+        elif kl < algo.desired_kl / 2.0:
+            group["lr"] = min(group["lr"] * 1.5, algo.lr_max)
 
 
 def update(learner: Learner, batch: Any, algo: AlgoConfig) -> dict[str, float]:
