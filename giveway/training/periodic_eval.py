@@ -36,9 +36,7 @@ class PeriodicEvaluation:
     def __init__(self, cfg: TrainConfig) -> None:
         self.cfg, self.seed = cfg, 10_000 + cfg.seed
         nominal = periodic_eval_env(cfg.env, cfg.eval)
-        self.envs = {
-            "eval/": GiveWayEnv(config=nominal, reward=cfg.reward, seed=self.seed, device=None)
-        }
+        self.envs = {"eval/": GiveWayEnv(config=nominal, reward=cfg.reward, seed=self.seed)}
         if cfg.eval.noisy:  # the training's noise profile in every episode
             noise = replace(cfg.env.noise, episode_fraction=1.0)
             noisy = replace(nominal, noise=noise)
