@@ -74,6 +74,7 @@ def robustness_figure(results: list[dict[str, Any]]) -> Figure:
     ax.set_xticks(range(len(cols)), [f"{m}\n{g:g} m" for m, g in cols], fontsize=8)
     ax.set_yticks(range(len(variations)), variations, fontsize=8)
     ax.set_title("Success % on held-out variations (noise-free sensors)", fontsize=9)
+    ax.grid(False)  # a style's axes grid would cross every cell
     fig.colorbar(im, ax=ax, fraction=0.03, pad=0.02)
     fig.tight_layout()
     return fig
