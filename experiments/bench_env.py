@@ -4,7 +4,8 @@ One process, one torch thread. One env-step = every robot of one env advanced 0.
 observations included (the 6-float state and the 80 x 80 occupancy map of each robot).
 The headline row is the training setting (`privileged_info=False`, `compact_obs=False`:
 training needs the episode facts under ("next", "info"), which compact_obs drops); the
-other rows show what privileged info costs and what compact_obs would save.
+other rows show what privileged info costs, what compact_obs would save and what a finer
+world bitmap (`env.raster_resolution=0.025`) costs.
 Each figure is the median of interleaved rounds. VMAS's `give_way` scenario (the nearest
 public peer, `pip install -e .[bench]`) runs through TorchRL's `VmasEnv` and the same
 collector at the same batch sizes. Prints one JSON object a line; `make bench` writes them
@@ -70,9 +71,14 @@ def measure(
     return rate
 
 
-def giveway(privileged: bool) -> Callable[[int], EnvBase]:
+def giveway(privileged: bool, raster: float = 0.05) -> Callable[[int], EnvBase]:
     return lambda n: GiveWayEnv(
-        num_envs=n, num_robots=2, seed=0, device=None, privileged_info=privileged
+        num_envs=n,
+        num_robots=2,
+        seed=0,
+        device=None,
+        privileged_info=privileged,
+        raster_resolution=raster,
     )
 
 
@@ -98,6 +104,12 @@ def main() -> None:
         ("giveway", {"privileged_info": False, "compact_obs": False}, giveway(False)),
         ("giveway", {"privileged_info": True, "compact_obs": False}, giveway(True)),
         ("giveway", {"privileged_info": False, "compact_obs": True}, giveway(False)),
+        # a finer world bitmap (env.raster_resolution): a moved gap mapped within 1.25 cm
+        (
+            "giveway",
+            {"privileged_info": False, "compact_obs": False, "raster_resolution": 0.025},
+            giveway(False, 0.025),
+        ),
     ]
     if not args.no_vmas:
         if importlib.util.find_spec("vmas") is not None:

@@ -135,7 +135,11 @@ class GiveWayEnv(EnvBase):
         half = max(self._widths(cfg)) / 2 + cfg.corridor_width_spread + 0.1 + 0.3
         self.world = BatchedWorld(n, r, self.dt, cfg.physics_substeps, cfg.friction)
         self.mapper = OccupancyMapper(
-            n, (self.x_min - 0.3, self.x_max + 0.3, -half, half), MAP_SIZE, MAP_RESOLUTION
+            n,
+            (self.x_min - 0.3, self.x_max + 0.3, -half, half),
+            MAP_SIZE,
+            MAP_RESOLUTION,
+            world_resolution=cfg.raster_resolution,
         )
         self.scenes: list[Scene | None] = [None] * n
         self.prior = PriorController(n, r, self.dt, priority=cfg.prior_priority)
@@ -178,6 +182,11 @@ class GiveWayEnv(EnvBase):
         if len(n.pose_std) != 2 or min(n.pose_std) < 0:
             raise ValueError(
                 f"env.noise.pose_std must be [metres, radians] >= 0, got {list(n.pose_std)}"
+            )
+        if not 0.0 < cfg.raster_resolution <= MAP_RESOLUTION:
+            raise ValueError(
+                f"env.raster_resolution must be in (0, {MAP_RESOLUTION}] m (the map's cell), "
+                f"got {cfg.raster_resolution}"
             )
         if cfg.end_walls not in END_WALLS:
             raise ValueError(f"env.end_walls: {cfg.end_walls!r}; known: {list(END_WALLS)}")

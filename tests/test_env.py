@@ -180,6 +180,8 @@ def test_goal_in_the_robot_frame(quiet_env):
         ({"goal_distance_spread": 3.5}, "env.goal_distance - env.goal_distance_spread"),
         ({"layout_mix": ["tunnel", "maze"]}, "env.layout_mix"),
         ({"corridor_width_spread": -0.5}, "env.corridor_width_spread"),
+        ({"raster_resolution": 0.0}, "env.raster_resolution"),
+        ({"raster_resolution": 0.2}, "env.raster_resolution"),
         ({"corridor_width_spread": 3.6}, "env.corridor_width_spread"),
         ({"layout_mix": ["road"], "corridor_width_spread": 1.1}, "env.layout_mix / env.corridor"),
         # the gap must fit every layout of the mix (the road is narrower than the tunnel)
@@ -600,3 +602,9 @@ def test_progress_shaping_telescopes_to_the_progress_made(quiet_env):
     end = float(shaped._path_length(shaped.world.pose)[0, 0])
     assert end < 0.5
     assert total[1] - total[0] == pytest.approx(10.0 * (start - end), rel=1e-4)
+
+
+def test_raster_resolution_reaches_the_mapper():
+    env = GiveWayEnv(num_envs=1, raster_resolution=0.025, seed=0)
+    assert env.mapper.res == 0.025
+    assert env.reset()["agents", "observation", "occupancy"].shape[-2:] == (80, 80)
