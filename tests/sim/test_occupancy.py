@@ -93,14 +93,13 @@ def test_subset_of_worlds_reads_its_own_bitmap():
     assert narrow[30, 40 - 6] == 1 and wide[30, 40 - 6] == 0  # 0.6 m left: wall / opening
 
 
-def _mapped_gap(m: OccupancyMapper, offset: float) -> tuple[float, float]:
-    """(centre, width) of the opening as the world bitmap holds it, along the wall's row."""
+def _mapped_gap_centre(m: OccupancyMapper, offset: float) -> float:
+    """The centre of the opening as the world bitmap holds it, along the wall's row."""
     m.draw_scene(0, Scene("tunnel", 4.5, 0.85, offset, 0.3, -7.0, 7.0))
     row = m.bitmap[0, int((0.0 - m.x0) / m.res)]
     ys = m.y0 + (np.arange(m.ny) + 0.5) * m.res
     free = ys[(row == 0) & (np.abs(ys - offset) < 1.0)]
-    lo, hi = free.min() - m.res / 2, free.max() + m.res / 2
-    return (lo + hi) / 2, hi - lo
+    return (free.min() + free.max()) / 2
 
 
 @pytest.mark.parametrize("res", [0.05, 0.025])
@@ -108,6 +107,6 @@ def test_moved_gap_is_mapped_within_half_a_raster_cell(res):
     """A gap moved off the raster's grid snaps to it: its mapped centre is off by up to res / 2,
     which at 0.05 m is most of the 0.035 m a side a 0.85 m gap leaves (README)."""
     m = OccupancyMapper(1, (-7.3, 7.3, -2.55, 2.55), world_resolution=res)
-    errors = [_mapped_gap(m, o)[0] - o for o in np.linspace(-0.5, 0.5, 101)]
+    errors = [_mapped_gap_centre(m, o) - o for o in np.linspace(-0.5, 0.5, 101)]
     assert max(abs(e) for e in errors) <= res / 2 + 1e-9
     assert max(abs(e) for e in errors) > res / 4  # the snap is real, not an artefact of the test
