@@ -25,6 +25,7 @@ import statistics
 import sys
 import time
 from collections.abc import Callable
+from typing import Any
 
 import torch
 from torchrl.collectors import Collector
@@ -71,14 +72,10 @@ def measure(
     return rate
 
 
-def giveway(privileged: bool, raster: float = 0.05) -> Callable[[int], EnvBase]:
+def giveway(privileged: bool, **env: Any) -> Callable[[int], EnvBase]:
+    """`env`: further EnvConfig fields (the defaults otherwise)."""
     return lambda n: GiveWayEnv(
-        num_envs=n,
-        num_robots=2,
-        seed=0,
-        device=None,
-        privileged_info=privileged,
-        raster_resolution=raster,
+        num_envs=n, num_robots=2, seed=0, device=None, privileged_info=privileged, **env
     )
 
 
@@ -108,7 +105,7 @@ def main() -> None:
         (
             "giveway",
             {"privileged_info": False, "compact_obs": False, "raster_resolution": 0.025},
-            giveway(False, 0.025),
+            giveway(False, raster_resolution=0.025),
         ),
     ]
     if not args.no_vmas:

@@ -42,6 +42,13 @@ class OccupancyMapper:
         self.x0, self.y0 = x0 - margin, y0 - margin
         self.nx = int(np.ceil((x1 - x0 + 2 * margin) / world_resolution))
         self.ny = int(np.ceil((y1 - y0 + 2 * margin) / world_resolution))
+        cells = num_worlds * self.nx * self.ny
+        if cells >= 2**31:  # the lookup's flat indices are int32: past this they wrap silently
+            raise ValueError(
+                f"world_resolution (env.raster_resolution) {world_resolution} m gives "
+                f"{num_worlds} bitmaps of {self.nx} x {self.ny} cells, past int32 indexing: "
+                "use a coarser raster or fewer worlds"
+            )
         self.bitmap = np.zeros((num_worlds, self.nx, self.ny), dtype=np.uint8)
         self._flat_t = torch.from_numpy(self.bitmap.reshape(-1))  # shares memory
         half = (map_size - 1) / 2

@@ -110,3 +110,8 @@ def test_moved_gap_is_mapped_within_half_a_raster_cell(res):
     errors = [_mapped_gap_centre(m, o) - o for o in np.linspace(-0.5, 0.5, 101)]
     assert max(abs(e) for e in errors) <= res / 2 + 1e-9
     assert max(abs(e) for e in errors) > res / 4  # the snap is real, not an artefact of the test
+
+
+def test_bitmap_past_int32_indexing_is_refused():
+    with pytest.raises(ValueError, match="raster_resolution"):
+        OccupancyMapper(64, (-11.3, 7.3, -2.65, 2.65), world_resolution=0.003)
