@@ -75,23 +75,47 @@ class Scene:
     def half_width(self) -> float:
         return self.corridor_width / 2
 
-    def rects(self, side_thickness: float = 0.3, outer: float = 0.0) -> list[Rect]:
-        """Static boxes. `outer` thickens side walls and end walls outwards (the road's grass)."""
+    def _walls(self, side_thickness: float, outer: float) -> list[tuple[Rect, str]]:
+        """Each static box with the side it may grow to without changing the arena: 'x' / 'y'
+        (both ends lie outside it), '+y' / '-y' (from its face towards the opening)."""
         w = self.half_width
         t = side_thickness + outer
         length = self.x_max - self.x_min + 2 * t
         xc = (self.x_min + self.x_max) / 2
         out = [
-            Rect(xc, w + t / 2, length / 2, t / 2),  # left side wall / road edge
-            Rect(xc, -w - t / 2, length / 2, t / 2),  # right side wall / road edge
-            Rect(self.x_min - t / 2, 0.0, t / 2, w + t),  # back wall
-            Rect(self.x_max + t / 2, 0.0, t / 2, w + t),  # front wall
+            (Rect(xc, w + t / 2, length / 2, t / 2), "x"),  # left side wall / road edge
+            (Rect(xc, -w - t / 2, length / 2, t / 2), "x"),  # right side wall / road edge
+            (Rect(self.x_min - t / 2, 0.0, t / 2, w + t), "y"),  # back wall
+            (Rect(self.x_max + t / 2, 0.0, t / 2, w + t), "y"),  # front wall
         ]
         if self.layout == "tunnel":
             lo, hi = self.gap_edges
             h = self.wall_thickness / 2
-            out.append(Rect(0.0, (hi + w) / 2, h, (w - hi) / 2))  # left of the opening
-            out.append(Rect(0.0, (lo - w) / 2, h, (lo + w) / 2))  # right of the opening
+            out.append((Rect(0.0, (hi + w) / 2, h, (w - hi) / 2), "+y"))  # left of the opening
+            out.append((Rect(0.0, (lo - w) / 2, h, (lo + w) / 2), "-y"))  # right of the opening
+        return out
+
+    def rects(self, side_thickness: float = 0.3, outer: float = 0.0) -> list[Rect]:
+        """Static boxes. `outer` thickens side walls and end walls outwards (the road's grass)."""
+        return [r for r, _ in self._walls(side_thickness, outer)]
+
+    def collision_rects(self, grid: float = 0.25) -> list[Rect]:
+        """`rects()` with each length rounded up to a multiple of `grid`, the extra laid
+        outside the arena (past the end walls, through the side walls): every face a robot can
+        reach stays where `rects()` puts it, while scenes that vary every episode need only a
+        few box sizes (PyBullet never frees a collision shape once a body has used it)."""
+        out = []
+        for r, grow in self._walls(0.3, 0.0):
+            if grow == "x":
+                out.append(Rect(r.cx, r.cy, _round_up(r.hx, grid), r.hy))
+                continue
+            hy = _round_up(r.hy, grid)
+            if grow == "+y":
+                out.append(Rect(r.cx, r.cy - r.hy + hy, r.hx, hy))
+            elif grow == "-y":
+                out.append(Rect(r.cx, r.cy + r.hy - hy, r.hx, hy))
+            else:
+                out.append(Rect(r.cx, r.cy, r.hx, hy))
         return out
 
     def circles(self) -> list[Circle]:
@@ -100,6 +124,11 @@ class Scene:
         lo, hi = self.gap_edges
         r = BOLLARD_RADIUS
         return [Circle(0.0, hi + r, r), Circle(0.0, lo - r, r)]
+
+
+def _round_up(half: float, grid: float) -> float:
+    """`half` rounded up to a multiple of `grid` (a hair's float excess does not add a step)."""
+    return float(np.ceil(half / grid - 1e-9) * grid)
 
 
 def footprint_corners(pose: np.ndarray) -> np.ndarray:

@@ -18,6 +18,7 @@ from giveway.sim.geometry import ROBOT_HALF, Scene
 
 ROBOT_HEIGHT = 0.5
 WALL_HEIGHT = 1.0
+PARKED = [0.0, -1000.0, -100.0]  # where bodies no scene uses wait: far below every world
 ROBOT_MASS = 300.0
 
 
@@ -25,7 +26,7 @@ class BatchedWorld:
     """`num_worlds` worlds of `num_robots` robots each, stepped together.
 
     Arrays are indexed [world, robot]. Poses are in each world's own frame (gap at x = 0).
-    Static bodies are moved (never rebuilt) when a world's scene changes between episodes.
+    Static bodies are moved, never removed, when a world's scene changes between episodes.
     """
 
     def __init__(
@@ -75,11 +76,10 @@ class BatchedWorld:
                 self.robot_ids[e, r] = b
         self._friction = friction
         self._id_list = self.robot_ids.ravel().tolist()
-        self._static: list[list[int]] = [[] for _ in range(num_worlds)]
+        # each world's static bodies by shape key; the shapes, made once; bodies out of use
+        self._static: list[list[tuple[tuple, int]]] = [[] for _ in range(num_worlds)]
         self._static_shapes: dict[tuple, int] = {}
-        # bodies using each cached shape: a shape no scene uses any more is freed, so a run
-        # whose scenes change every episode (spreads) does not grow PyBullet without bound
-        self._shape_refs: dict[tuple, int] = {}
+        self._parked: dict[tuple, list[int]] = {}
         self._scenes: list[Scene | None] = [None] * num_worlds
         # body id -> flat robot index (world * R + robot), or -1 for static bodies
         self._owner = np.full(int(self.robot_ids.max()) + 1, -1, dtype=np.int64)
@@ -88,10 +88,14 @@ class BatchedWorld:
         self.roll_pitch = np.zeros((num_worlds, num_robots, 2))
 
     # --- scene -----------------------------------------------------------------------------
-    def _shape(self, kind: str, dims: tuple[float, ...]) -> int:
-        key = (kind, *np.round(dims, 6))
-        self._shape_refs[key] = self._shape_refs.get(key, 0) + 1
+    # PyBullet keeps what `removeBody` / `removeCollisionShape` should free (measured: about
+    # 1 KB a removed body, 3.5 KB a shape a body used, and it refuses to remove such a shape),
+    # so a run whose scenes change every episode would grow without bound. Instead, wall boxes
+    # come in a few sizes (`Scene.collision_rects`), each shape is made once, and a body a
+    # scene no longer needs is parked out of reach for the next scene that needs its size.
+    def _shape(self, key: tuple) -> int:
         if key not in self._static_shapes:
+            kind, *dims = key
             if kind == "box":
                 sid = p.createCollisionShape(
                     p.GEOM_BOX, halfExtents=[*dims, WALL_HEIGHT / 2], physicsClientId=self._cid
@@ -103,55 +107,42 @@ class BatchedWorld:
             self._static_shapes[key] = sid
         return self._static_shapes[key]
 
+    def _body(self, key: tuple) -> int:
+        """A parked static body of shape `key`, or a new one."""
+        if self._parked.get(key):
+            return self._parked[key].pop()
+        c = self._cid
+        b = p.createMultiBody(0, self._shape(key), basePosition=PARKED, physicsClientId=c)
+        p.changeDynamics(b, -1, lateralFriction=self._friction, physicsClientId=c)
+        if b + 1 > self._owner.size:
+            self._owner = np.concatenate(
+                [self._owner, np.full(b + 1 - self._owner.size, -1, dtype=np.int64)]
+            )
+        return b
+
     def set_scene(self, world: int, scene: Scene) -> None:
-        """Place `scene`'s obstacles in `world`; bodies are re-created only if shapes change."""
+        """Place `scene`'s obstacles in `world`, reusing bodies of the sizes it needs."""
         if self._scenes[world] == scene:
             return
         c = self._cid
-        items = [("box", (r.hx, r.hy), (r.cx, r.cy)) for r in scene.rects()]
-        items += [("cyl", (ci.r,), (ci.cx, ci.cy)) for ci in scene.circles()]
-        bodies = self._static[world]
-        old = self._scenes[world]
-        same_shapes = old is not None and self._shape_keys(old) == [
-            (k, *np.round(d, 6)) for k, d, _ in items
-        ]
-        if not same_shapes:
+        items = [(("box", *np.round((r.hx, r.hy), 6)), r.cx, r.cy) for r in scene.collision_rects()]
+        items += [(("cyl", round(ci.r, 6)), ci.cx, ci.cy) for ci in scene.circles()]
+        free: dict[tuple, list[int]] = {}
+        for key, b in self._static[world]:
+            free.setdefault(key, []).append(b)
+        placed = []
+        for key, x, y in items:
+            b = free[key].pop() if free.get(key) else self._body(key)
+            p.resetBasePositionAndOrientation(
+                b, [x, y + self.origin_y[world], WALL_HEIGHT / 2], [0, 0, 0, 1], physicsClientId=c
+            )
+            placed.append((key, b))
+        for key, bodies in free.items():
             for b in bodies:
-                p.removeBody(b, physicsClientId=c)
-            bodies.clear()
-            for key in self._shape_keys(old) if old is not None else []:
-                self._shape_refs[key] -= 1
-                if self._shape_refs[key] == 0:
-                    del self._shape_refs[key]
-                    p.removeCollisionShape(self._static_shapes.pop(key), physicsClientId=c)
-            for kind, dims, (x, y) in items:
-                b = p.createMultiBody(
-                    0,
-                    self._shape(kind, dims),
-                    basePosition=[x, y + self.origin_y[world], WALL_HEIGHT / 2],
-                    physicsClientId=c,
-                )
-                p.changeDynamics(b, -1, lateralFriction=self._friction, physicsClientId=c)
-                bodies.append(b)
-            top = max(bodies) + 1
-            if top > self._owner.size:
-                self._owner = np.concatenate(
-                    [self._owner, np.full(top - self._owner.size, -1, dtype=np.int64)]
-                )
-        else:
-            for b, (_, _, (x, y)) in zip(bodies, items, strict=True):
-                p.resetBasePositionAndOrientation(
-                    b,
-                    [x, y + self.origin_y[world], WALL_HEIGHT / 2],
-                    [0, 0, 0, 1],
-                    physicsClientId=c,
-                )
+                p.resetBasePositionAndOrientation(b, PARKED, [0, 0, 0, 1], physicsClientId=c)
+                self._parked.setdefault(key, []).append(b)
+        self._static[world] = placed
         self._scenes[world] = scene
-
-    @staticmethod
-    def _shape_keys(scene: Scene) -> list[tuple]:
-        keys = [("box", *np.round((r.hx, r.hy), 6)) for r in scene.rects()]
-        return keys + [("cyl", *np.round((ci.r,), 6)) for ci in scene.circles()]
 
     # --- robots ----------------------------------------------------------------------------
     def place_robots(self, world: int, poses: np.ndarray) -> None:

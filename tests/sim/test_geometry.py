@@ -54,3 +54,40 @@ def test_footprint_corners_and_gap():
     a, b = np.array([0.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0])
     assert footprint_gap(a, b) == pytest.approx(1.0 - 0.78)
     assert footprint_gap(a, np.array([0.5, 0.3, 0.4])) < 0  # overlapping
+
+
+@pytest.mark.parametrize(
+    "scene",
+    [
+        Scene("tunnel", 4.5, 0.85, 0.0, 0.3, -7.0, 7.0),
+        Scene("tunnel", 4.37, 0.9, -1.685, 0.3, -8.13, 6.9),  # 5 cm of wall right of it
+        Scene("tunnel", 4.5, 0.85, 1.61, 0.3, -7.0, 7.0),
+        Scene("road", 3.1, 1.0, 0.3, 0.3, -7.4, 7.0),
+    ],
+)
+def test_collision_boxes_keep_every_reachable_face_and_grow_only_outside(scene):
+    """The physics boxes come in few sizes, but a robot inside the arena meets the same faces."""
+    grid = 0.25
+    w = scene.half_width
+    for r, c in zip(scene.rects(), scene.collision_rects(grid), strict=True):
+        for h in (c.hx, c.hy):
+            assert np.isclose(h / grid, round(h / grid)) or h in (r.hx, r.hy)
+        # the box covers its wall
+        assert c.cx - c.hx <= r.cx - r.hx + 1e-9 and c.cx + c.hx >= r.cx + r.hx - 1e-9
+        assert c.cy - c.hy <= r.cy - r.hy + 1e-9 and c.cy + c.hy >= r.cy + r.hy - 1e-9
+        # and adds nothing inside the arena: sample the box, keep what the wall lacks
+        xs = np.linspace(c.cx - c.hx, c.cx + c.hx, 61)
+        ys = np.linspace(c.cy - c.hy, c.cy + c.hy, 61)
+        x, y = np.meshgrid(xs, ys)
+        extra = (np.abs(x - r.cx) > r.hx + 1e-9) | (np.abs(y - r.cy) > r.hy + 1e-9)
+        inside = (x > scene.x_min) & (x < scene.x_max) & (np.abs(y) < w)
+        assert not (extra & inside).any()
+
+
+def test_collision_boxes_need_few_sizes_however_the_gap_moves():
+    rng = np.random.default_rng(0)
+    sizes = set()
+    for _ in range(500):
+        s = Scene("tunnel", 4.5, 0.85, float(rng.uniform(-0.6, 0.6)), 0.3, -7.0, 7.0)
+        sizes |= {(round(c.hx, 6), round(c.hy, 6)) for c in s.collision_rects()}
+    assert len(sizes) <= 12

@@ -63,17 +63,50 @@ def test_passes_a_085_gap_centred_without_contact():
     w.close()
 
 
-def test_scenes_changing_every_episode_free_the_shapes_they_no_longer_use():
-    """Spreads draw a new scene each episode; the collision shapes only those scenes used are
-    freed, so the cache stays as small as the worlds' current scenes need, and walls still
-    stop robots."""
+def free_width_at_gap(w, e=0):
+    """The free width PyBullet has along the gap's line in world `e` (robots moved aside)."""
+    w.place_robots(e, np.array([[-4.0, 1.0, 0.0], [-4.0, -1.0, 0.0]]))
+    ys = np.arange(-2.5, 2.5, 0.005)
+    oy = w.origin_y[e]
+    rays = p.rayTestBatch(
+        [[0.0, y + oy, 2.0] for y in ys],
+        [[0.0, y + oy, 0.01] for y in ys],
+        physicsClientId=w._cid,
+    )
+    free = ys[np.array([r[0] < 0 for r in rays])]
+    inner = free[np.abs(free) < 2.25]  # inside the side walls
+    return inner.min(), inner.max()
+
+
+def test_scenes_changing_every_episode_keep_pybullet_bounded_and_walls_exact(monkeypatch):
+    """Spreads draw a new scene each episode. PyBullet never frees what a removed body used,
+    so the bodies are reused (a few box sizes) and their count stops growing, while the
+    opening and the walls stay exactly where each scene puts them."""
     w = world(2)
-    for i in range(50):
-        offset = 0.01 * (i % 25)
-        w.set_scene(i % 2, Scene("tunnel", 4.5, 0.85, offset, 0.3, -7.0 - 0.01 * i, 7.0))
-    assert len(w._static_shapes) <= 2 * len(SCENE.rects()) + 2 * len(SCENE.circles())
-    assert all(n > 0 for n in w._shape_refs.values())
-    w.set_scene(0, SCENE)
+    rng = np.random.default_rng(0)
+
+    def churn(n):
+        for i in range(n):
+            offset = float(rng.uniform(-0.6, 0.6))
+            layout = "road" if i % 7 == 0 else "tunnel"
+            width = 3.0 if layout == "road" else float(rng.uniform(4.2, 4.8))
+            x_min = -7.0 - float(rng.uniform(0, 1.5))
+            w.set_scene(i % 2, Scene(layout, width, 0.85, offset, 0.3, x_min, 7.0))
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("PyBullet keeps the memory of what is removed")
+
+    monkeypatch.setattr(p, "removeBody", refuse)
+    monkeypatch.setattr(p, "removeCollisionShape", refuse)
+    churn(300)
+    bodies, shapes = p.getNumBodies(physicsClientId=w._cid), len(w._static_shapes)
+    churn(300)
+    assert p.getNumBodies(physicsClientId=w._cid) <= bodies + 2
+    assert len(w._static_shapes) <= shapes + 2
+    scene = Scene("tunnel", 4.5, 0.85, -0.37, 0.3, -7.0, 7.0)
+    w.set_scene(0, scene)
+    lo, hi = free_width_at_gap(w)
+    assert np.isclose(lo, -0.37 - 0.425, atol=0.006) and np.isclose(hi, -0.37 + 0.425, atol=0.006)
     w.place_robots(0, np.array([[-4.0, 1.5, 0.4], [-4.0, -1.0, 0.0]]))
     _, ro = run(w, [[0.75, 0.0], [0.0, 0.0]], [[0.0, 0.0], [0.0, 0.0]], 40)
     assert ro[:, 0, 0].any() and w.pose[0, 0, 1] < 2.25  # the side wall is still there
