@@ -15,6 +15,7 @@ ROBOT_LENGTH = 1.4
 ROBOT_WIDTH = 0.78
 ROBOT_HALF = np.array([ROBOT_LENGTH / 2, ROBOT_WIDTH / 2])
 BOLLARD_RADIUS = 0.15
+SIDE_THICKNESS = 0.3  # the side and end walls (the gap wall's is `Scene.wall_thickness`)
 LAYOUTS = ("tunnel", "road")
 
 
@@ -95,7 +96,7 @@ class Scene:
             out.append((Rect(0.0, (lo - w) / 2, h, (lo + w) / 2), "-y"))  # right of the opening
         return out
 
-    def rects(self, side_thickness: float = 0.3, outer: float = 0.0) -> list[Rect]:
+    def rects(self, side_thickness: float = SIDE_THICKNESS, outer: float = 0.0) -> list[Rect]:
         """Static boxes. `outer` thickens side walls and end walls outwards (the road's grass)."""
         return [r for r, _ in self._walls(side_thickness, outer)]
 
@@ -105,7 +106,7 @@ class Scene:
         reach stays where `rects()` puts it, while scenes that vary every episode need only a
         few box sizes (PyBullet never frees a collision shape once a body has used it)."""
         out = []
-        for r, grow in self._walls(0.3, 0.0):
+        for r, grow in self._walls(SIDE_THICKNESS, 0.0):
             if grow == "x":
                 out.append(Rect(r.cx, r.cy, _round_up(r.hx, grid), r.hy))
                 continue
