@@ -111,12 +111,8 @@ class Scene:
                 out.append(Rect(r.cx, r.cy, _round_up(r.hx, grid), r.hy))
                 continue
             hy = _round_up(r.hy, grid)
-            if grow == "+y":
-                out.append(Rect(r.cx, r.cy - r.hy + hy, r.hx, hy))
-            elif grow == "-y":
-                out.append(Rect(r.cx, r.cy + r.hy - hy, r.hx, hy))
-            else:
-                out.append(Rect(r.cx, r.cy, r.hx, hy))
+            away = {"+y": 1.0, "-y": -1.0, "y": 0.0}[grow]  # the face towards the opening stays
+            out.append(Rect(r.cx, r.cy + away * (hy - r.hy), r.hx, hy))
         return out
 
     def circles(self) -> list[Circle]:
