@@ -76,7 +76,7 @@ model:
     latency_steps: null
 algo:
   frames_per_batch: 4096
-  total_frames: 8000000
+  total_frames: 15000000
   epochs: 2
   minibatch_size: 2048
   lr: 0.0001
