@@ -8,6 +8,7 @@ parameters are shared across robots, so it runs for any number of robots.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -25,6 +26,8 @@ from giveway.training.checkpoint import CheckpointError, load_checkpoint
 
 POLICY_FORMAT = "giveway-policy-1"
 OBSERVATION = {"state": [STATE_DIM], "occupancy": [MAP_SIZE, MAP_SIZE]}
+# What a file without its own record was trained on: every policy before the field existed.
+RASTER_BEFORE_RECORD = 0.05
 
 
 def _read(path: str | Path) -> dict[str, Any]:
@@ -34,6 +37,16 @@ def _read(path: str | Path) -> dict[str, Any]:
         kind="policy checkpoint",
         what="neither a giveway policy nor a training checkpoint",
     )
+
+
+def trained_raster(state: Mapping[str, Any]) -> float:
+    """The `env.raster_resolution` a policy or training checkpoint was trained on: a policy
+    passing a 0.85 m gap reads its edges to the raster's cell, so another raster can fail it."""
+    if state["format"] == POLICY_FORMAT:
+        env = state.get("env", {})
+    else:
+        env = state["config"].get("env", {})
+    return float(env.get("raster_resolution", RASTER_BEFORE_RECORD))
 
 
 def export_policy(checkpoint: str | Path, out: str | Path, **meta: Any) -> Path:
@@ -48,6 +61,7 @@ def export_policy(checkpoint: str | Path, out: str | Path, **meta: Any) -> Path:
         "actor": state["actor"],
         "model": model,
         "observation": state.get("observation", OBSERVATION),
+        "env": {"raster_resolution": trained_raster(state)},
         "meta": {**state.get("meta", {}), **meta},
     }
     tmp = out.with_name(out.name + ".tmp")
@@ -74,6 +88,14 @@ def load_policy(
     if {k: list(v) for k, v in obs.items()} != here:
         raise CheckpointError(
             f"policy checkpoint {path} was trained on observations {obs}, this env gives {here}"
+        )
+    raster = trained_raster(state)
+    if abs(raster - env.cfg.raster_resolution) > 1e-9:
+        warnings.warn(
+            f"policy checkpoint {path} was trained on env.raster_resolution={raster:g}, this env "
+            f"rasterises at {env.cfg.raster_resolution:g}: add env.raster_resolution={raster:g} "
+            "to evaluate it on the maps it learned from",
+            stacklevel=2,
         )
     if map_fusion:  # run the actor with another filter than it was trained with
         model = {**model, "map_fusion": {**model.get("map_fusion", {}), **map_fusion}}

@@ -126,6 +126,40 @@ def test_learned_policy_from_a_checkpoint_and_a_wrong_shape(tmp_path, quiet_env)
         load_policy(tmp_path / "missing.pt", env)
 
 
+def test_a_policy_evaluated_on_another_raster_than_its_own_says_so(tmp_path, quiet_env):
+    """A policy trained at env.raster_resolution=0.025 passes 0.85 m in 100 % on its raster and
+    51 % on 0.05 (results/probes/README.md, session 18): the file keeps its raster and a
+    mismatch warns, naming the override; files from before the record count as 0.05."""
+    import warnings
+
+    import torch
+
+    from giveway.config import ModelConfig
+    from giveway.policies.learned import export_policy, load_policy, trained_raster
+    from giveway.policies.models import make_actor
+
+    env = quiet_env(num_envs=1, num_robots=2, gap_width=1.5)
+    actor = make_actor(ModelConfig(), env.full_action_spec, 2)
+    with torch.no_grad():
+        actor(env.fake_tensordict()[..., 0].clone())
+    old = tmp_path / "old.pt"  # a policy file as every committed one: no record
+    torch.save({"format": "giveway-policy-1", "actor": actor.state_dict(), "model": {}}, old)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        load_policy(old, env)  # 0.05 on 0.05: silent
+    fine = export_policy(old, tmp_path / "fine.pt")
+    state = torch.load(fine, weights_only=False)
+    assert trained_raster(state) == 0.05 and state["env"] == {"raster_resolution": 0.05}
+    state["env"]["raster_resolution"] = 0.025
+    torch.save(state, fine)
+    assert torch.load(export_policy(fine, tmp_path / "again.pt"), weights_only=False)["env"] == {
+        "raster_resolution": 0.025
+    }
+    with pytest.warns(UserWarning, match=r"trained on env.raster_resolution=0.025.*add "):
+        load_policy(fine, env)
+    assert trained_raster({"format": "giveway-checkpoint-1", "config": {"env": {}}}) == 0.05
+
+
 def _cli(*args, script="experiments/evaluate.py"):
     return subprocess.run(
         [sys.executable, script, *args],
