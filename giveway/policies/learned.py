@@ -8,6 +8,7 @@ parameters are shared across robots, so it runs for any number of robots.
 
 from __future__ import annotations
 
+import math
 import warnings
 from collections.abc import Mapping
 from pathlib import Path
@@ -39,21 +40,24 @@ def _read(path: str | Path) -> dict[str, Any]:
     )
 
 
+def _trained(state: Mapping[str, Any], section: str) -> dict[str, Any]:
+    """The config `section` ("model", "env") a file was trained with: a policy file keeps it
+    at its top level, a training checkpoint in its run config."""
+    held = state if state["format"] == POLICY_FORMAT else state["config"]
+    return held.get(section, {})
+
+
 def trained_raster(state: Mapping[str, Any]) -> float:
     """The `env.raster_resolution` a policy or training checkpoint was trained on: a policy
     passing a 0.85 m gap reads its edges to the raster's cell, so another raster can fail it."""
-    if state["format"] == POLICY_FORMAT:
-        env = state.get("env", {})
-    else:
-        env = state["config"].get("env", {})
-    return float(env.get("raster_resolution", RASTER_BEFORE_RECORD))
+    return float(_trained(state, "env").get("raster_resolution", RASTER_BEFORE_RECORD))
 
 
 def export_policy(checkpoint: str | Path, out: str | Path, **meta: Any) -> Path:
     """Write the actor of a training checkpoint as a small policy file, with `meta`
     (command, commit, frames, minutes...) kept beside the weights."""
     state = _read(checkpoint)
-    model = state["model"] if state["format"] == POLICY_FORMAT else state["config"]["model"]
+    model = _trained(state, "model")
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     policy = {
@@ -78,7 +82,7 @@ def load_policy(
     `map_fusion`, e.g. {"enabled": True} for a policy trained without it); refuses a
     policy trained on other observation shapes, naming both."""
     state = _read(path)
-    model = state["model"] if state["format"] == POLICY_FORMAT else state["config"]["model"]
+    model = _trained(state, "model")
     obs = state.get("observation", OBSERVATION)
     spec = env.observation_spec["agents", "observation"]
     here = {
@@ -90,7 +94,7 @@ def load_policy(
             f"policy checkpoint {path} was trained on observations {obs}, this env gives {here}"
         )
     raster = trained_raster(state)
-    if abs(raster - env.cfg.raster_resolution) > 1e-9:
+    if not math.isclose(raster, env.cfg.raster_resolution):
         warnings.warn(
             f"policy checkpoint {path} was trained on env.raster_resolution={raster:g}, this env "
             f"rasterises at {env.cfg.raster_resolution:g}: add env.raster_resolution={raster:g} "
