@@ -82,8 +82,9 @@ class EnvConfig:
     friction: float = 0.1
     privileged_info: bool = True  # per-robot ground truth under ("agents", "info")
     # the world bitmap the 0.1 m maps are read from: obstacle edges snap to it, so a moved gap
-    # is mapped up to half of this off-centre (0.025 m at 0.05, of the 0.035 m a side at 0.85 m)
-    raster_resolution: float = 0.05
+    # is mapped up to half of this off-centre (0.0125 m at 0.025, of the 0.035 m a side at
+    # 0.85 m); policy files from before session 19 were trained at 0.05
+    raster_resolution: float = 0.025
     prior_priority: str = "random"  # the bootstrap prior's give-way rule: random | right_first
     prior_weight_obs: bool = False  # also output ("agents", "prior_weight"): k/k0 per robot
     noise: NoiseConfig = field(default_factory=NoiseConfig)

@@ -31,6 +31,6 @@ control_hz: 10.0
 physics_substeps: 2
 friction: 0.1
 privileged_info: true
-raster_resolution: 0.05    # m: the world bitmap maps are read from (edges snap to it; README, "Choices where the SPEC is silent")
+raster_resolution: 0.025   # m: the world bitmap maps are read from (edges snap to it; README, "Choices where the SPEC is silent")
 prior_priority: random     # the bootstrap prior's give-way rule: random (SPEC) | right_first
 prior_weight_obs: false    # output ("agents", "prior_weight"); training sets it from model.critic_prior_weight

@@ -107,6 +107,7 @@ def test_learned_policy_from_a_checkpoint_and_a_wrong_shape(tmp_path, quiet_env)
             "actor": actor.state_dict(),
             "model": {"encoder": "patch"},
             "observation": {"state": [6], "occupancy": [80, 80]},
+            "env": {"raster_resolution": env.cfg.raster_resolution},
         },
         ckpt,
     )
@@ -138,7 +139,7 @@ def test_a_policy_evaluated_on_another_raster_than_its_own_says_so(tmp_path, qui
     from giveway.policies.learned import export_policy, load_policy, trained_raster
     from giveway.policies.models import make_actor
 
-    env = quiet_env(num_envs=1, num_robots=2, gap_width=1.5)
+    env = quiet_env(num_envs=1, num_robots=2, gap_width=1.5, raster_resolution=0.05)
     actor = make_actor(ModelConfig(), env.full_action_spec, 2)
     with torch.no_grad():
         actor(env.fake_tensordict()[..., 0].clone())
