@@ -33,7 +33,13 @@ from giveway.training.envs import EnvFactory, make_env, worker_seed
 from giveway.training.mappo import Learner, make_learner, update
 from giveway.training.periodic_eval import PeriodicEvaluation
 from giveway.training.provenance import provenance
-from giveway.training.resume import check_same_run, restore, resume_path, rng_state
+from giveway.training.resume import (
+    check_same_raster,
+    check_same_run,
+    restore,
+    resume_path,
+    rng_state,
+)
 
 _STOP = threading.Event()  # set by `request_stop` (e.g. from a signal handler)
 
@@ -155,6 +161,8 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
         if done:
             torchrl_logger.info(f"{run_dir}: {done}; nothing to do")
             return run_dir
+    if resume is not None:
+        check_same_raster(cfg, resume, resume_from)
 
     workers = cfg.algo.workers if cfg.algo.collector == "multi_sync" else 1
     params = [make_slot_params(cfg.env.num_envs, cfg.env) for _ in range(workers)]

@@ -3,7 +3,9 @@ restoring its state (networks, optimiser, curricula, hooks, random streams, coun
 
 from __future__ import annotations
 
+import math
 import random
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -17,6 +19,7 @@ from giveway.config import TrainConfig
 from giveway.curricula import Curriculum, Hook
 from giveway.env import GiveWayEnv
 from giveway.policies.history import widen_history
+from giveway.policies.learned import trained_raster
 from giveway.training.checkpoint import CheckpointError
 from giveway.training.mappo import Learner
 
@@ -54,6 +57,23 @@ def check_same_run(cfg: TrainConfig, saved: dict[str, Any], run_dir: Path) -> No
                 f"resume=auto: {run_dir} holds a run with {key}={b}, this one has {a}; "
                 "give each sweep job its own run_dir"
             )
+
+
+def check_same_raster(cfg: TrainConfig, resume: dict[str, Any], path: str | Path) -> None:
+    """The maps a run learned from are the world rasterised at its `env.raster_resolution`
+    (the default was 0.05 before session 19, 0.025 since). `resume=auto` continues the same run,
+    so another raster is refused; a fine-tune from a checkpoint (`resume=PATH`) may change it,
+    and is told."""
+    was, now = trained_raster(resume), cfg.env.raster_resolution
+    if math.isclose(was, now):
+        return
+    why = (
+        f"{path} was trained on env.raster_resolution={was:g}, this run rasterises at {now:g}: "
+        f"add env.raster_resolution={was:g} to go on with the maps it learned from"
+    )
+    if cfg.resume == "auto":
+        raise ValueError(f"resume=auto: {why}")
+    warnings.warn(why, UserWarning, stacklevel=2)
 
 
 def rng_state(envs: list[GiveWayEnv]) -> dict[str, Any]:

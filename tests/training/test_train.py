@@ -106,6 +106,8 @@ def test_resume_auto_continues_its_own_run_and_a_new_run_cannot_overwrite_it(tmp
     a run_dir that holds a run is refused rather than mixed into."""
     train(cfg(tmp_path, "resume=auto", "algo.total_frames=128"))
     assert load_checkpoint(tmp_path / "checkpoint.pt")["counters"]["frames"] == 128
+    with pytest.raises(ValueError, match="add env.raster_resolution=0.025 to go on"):
+        train(cfg(tmp_path, "resume=auto", "env.raster_resolution=0.05"))
     train(cfg(tmp_path, "resume=auto"))  # 128 -> 256
     assert [s for s, _ in scalars(tmp_path, "frames")] == [64, 128, 192, 256]
     before = (tmp_path / "checkpoint.pt").stat().st_mtime_ns
@@ -121,6 +123,23 @@ def test_resume_auto_continues_its_own_run_and_a_new_run_cannot_overwrite_it(tmp
     (tmp_path / "checkpoint.pt").unlink()  # as if killed before its first checkpoint
     with pytest.raises(ValueError, match="before its first checkpoint"):
         train(cfg(tmp_path, "resume=auto"))
+
+
+def test_a_run_continued_on_another_raster_is_refused_and_a_fine_tune_is_told(tmp_path):
+    """The default raster went 0.05 -> 0.025 in session 19: re-running an older sweep's command
+    must not continue its runs on other maps than they learned from."""
+    import warnings
+
+    from giveway.training.resume import check_same_raster
+
+    old = {"format": "giveway-checkpoint-1", "config": {"env": {}}}  # before the record: 0.05
+    with pytest.raises(ValueError, match=r"0.05, this run rasterises at 0.025: add env.raster"):
+        check_same_raster(cfg(tmp_path, "resume=auto"), old, "ckpt.pt")
+    with pytest.warns(UserWarning, match="ckpt.pt was trained on env.raster_resolution=0.05"):
+        check_same_raster(cfg(tmp_path, "resume=ckpt.pt"), old, "ckpt.pt")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_same_raster(cfg(tmp_path, "resume=auto", "env.raster_resolution=0.05"), old, "x")
 
 
 def test_resume_auto_leaves_a_run_stopped_at_max_minutes(tmp_path):
