@@ -53,6 +53,21 @@ def trained_raster(state: Mapping[str, Any]) -> float:
     return float(_trained(state, "env").get("raster_resolution", RASTER_BEFORE_RECORD))
 
 
+def raster_mismatch(
+    state: Mapping[str, Any], raster: float, path: str | Path, here: str = "this env"
+) -> str | None:
+    """Why the file at `path` would see other maps at `raster` than it learned from, naming the
+    override that keeps its own; None when the rasters agree. Loading a policy warns with it,
+    and so does a fine-tune; continuing the same run (`resume=auto`) refuses."""
+    was = trained_raster(state)
+    if math.isclose(was, raster):
+        return None
+    return (
+        f"{path} was trained on env.raster_resolution={was:g}, {here} rasterises at "
+        f"{raster:g}: add env.raster_resolution={was:g} to go on with the maps it learned from"
+    )
+
+
 def export_policy(checkpoint: str | Path, out: str | Path, **meta: Any) -> Path:
     """Write the actor of a training checkpoint as a small policy file, with `meta`
     (command, commit, frames, minutes...) kept beside the weights."""
@@ -93,14 +108,8 @@ def load_policy(
         raise CheckpointError(
             f"policy checkpoint {path} was trained on observations {obs}, this env gives {here}"
         )
-    raster = trained_raster(state)
-    if not math.isclose(raster, env.cfg.raster_resolution):
-        warnings.warn(
-            f"policy checkpoint {path} was trained on env.raster_resolution={raster:g}, this env "
-            f"rasterises at {env.cfg.raster_resolution:g}: add env.raster_resolution={raster:g} "
-            "to evaluate it on the maps it learned from",
-            stacklevel=2,
-        )
+    if why := raster_mismatch(state, env.cfg.raster_resolution, f"policy checkpoint {path}"):
+        warnings.warn(why, UserWarning, stacklevel=2)
     if map_fusion:  # run the actor with another filter than it was trained with
         model = {**model, "map_fusion": {**model.get("map_fusion", {}), **map_fusion}}
     mcfg = structured(ModelConfig, model, "model")

@@ -3,7 +3,6 @@ restoring its state (networks, optimiser, curricula, hooks, random streams, coun
 
 from __future__ import annotations
 
-import math
 import random
 import warnings
 from collections.abc import Sequence
@@ -19,7 +18,7 @@ from giveway.config import TrainConfig
 from giveway.curricula import Curriculum, Hook
 from giveway.env import GiveWayEnv
 from giveway.policies.history import widen_history
-from giveway.policies.learned import trained_raster
+from giveway.policies.learned import raster_mismatch
 from giveway.training.checkpoint import CheckpointError
 from giveway.training.mappo import Learner
 
@@ -64,13 +63,9 @@ def check_same_raster(cfg: TrainConfig, resume: dict[str, Any], path: str | Path
     (the default was 0.05 before session 19, 0.025 since). `resume=auto` continues the same run,
     so another raster is refused; a fine-tune from a checkpoint (`resume=PATH`) may change it,
     and is told."""
-    was, now = trained_raster(resume), cfg.env.raster_resolution
-    if math.isclose(was, now):
+    why = raster_mismatch(resume, cfg.env.raster_resolution, path, "this run")
+    if why is None:
         return
-    why = (
-        f"{path} was trained on env.raster_resolution={was:g}, this run rasterises at {now:g}: "
-        f"add env.raster_resolution={was:g} to go on with the maps it learned from"
-    )
     if cfg.resume == "auto":
         raise ValueError(f"resume=auto: {why}")
     warnings.warn(why, UserWarning, stacklevel=2)
