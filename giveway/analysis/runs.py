@@ -165,3 +165,72 @@ def read_csv(path: str | Path) -> dict[str, np.ndarray]:
         col = np.array([float(c) if c.strip() else np.nan for c in cells], dtype=float)
         cols[name] = col.astype(np.int64) if name == "frames" else col
     return cols
+
+
+# The per-stretch table the probes' READMEs show: shares of training episodes (batch means),
+# the curriculum where the stretch ends, and the periodic evaluation inside it.
+_SHARES = (
+    "train/goal_success",
+    "train/robot_collision",
+    "train/obstacle_contact",
+    "train/timeout",
+    "train/stuck",
+)
+
+
+def stretches(table: dict[str, np.ndarray], every: int) -> list[dict[str, float]]:
+    """`load_run`'s table cut into stretches of `every` env-steps: per stretch its end
+    ("upto"), the gap, k and minutes at its last logged batch, the mean of each training
+    share, and the mean and best periodic evaluation (NaN where none fell inside)."""
+    if every <= 0:
+        raise ValueError(f"every must be a positive number of env-steps, not {every}")
+    frames = table["frames"]
+    n = len(frames)
+    rows = []
+    for start in range(0, int(frames.max(initial=0)), every):
+        inside = (frames > start) & (frames <= start + every)
+        if not inside.any():
+            continue
+        row: dict[str, float] = {"from": float(start), "upto": float(start + every)}
+        for key, name in (
+            ("curriculum/gap_mean", "gap"),
+            ("curriculum/k_mean", "k"),
+            ("time/minutes", "minutes"),
+        ):
+            col = table.get(key, np.full(n, np.nan))[inside]
+            col = col[np.isfinite(col)]
+            row[name] = float(col[-1]) if col.size else math.nan
+        for key in _SHARES:
+            col = table.get(key, np.full(n, np.nan))[inside]
+            col = col[np.isfinite(col)]
+            row[key] = float(col.mean()) if col.size else math.nan
+        ev = table.get("eval/success", np.full(n, np.nan))[inside]
+        ev = ev[np.isfinite(ev)]
+        row["eval_mean"] = float(ev.mean()) if ev.size else math.nan
+        row["eval_best"] = float(ev.max()) if ev.size else math.nan
+        rows.append(row)
+    return rows
+
+
+def stretches_markdown(rows: Sequence[dict[str, float]]) -> str:
+    """`stretches` as the Markdown table of the probes' READMEs."""
+
+    def num(v: float, digits: int) -> str:
+        return "–" if not math.isfinite(v) else f"{v:.{digits}f}"
+
+    out = [
+        "| env-steps | gap | k | minutes | goal / RC / OC / TO / stuck (%) | eval (mean, best) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        shares = " / ".join(num(r[k], 0) for k in _SHARES)
+        ev = (
+            "–"
+            if not math.isfinite(r["eval_mean"])
+            else f"{r['eval_mean']:.0f}, {r['eval_best']:.0f}"
+        )
+        out.append(
+            f"| {r['from'] / 1e6:.1f}–{r['upto'] / 1e6:.1f} M | {num(r['gap'], 2)} | "
+            f"{num(r['k'], 0)} | {num(r['minutes'], 1)} | {shares} | {ev} |"
+        )
+    return "\n".join(out) + "\n"

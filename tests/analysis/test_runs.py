@@ -136,3 +136,28 @@ def test_read_csv_refuses_an_empty_file(tmp_path):
     (tmp_path / "e.csv").write_text("")
     with pytest.raises(ValueError, match="header"):
         read_csv(tmp_path / "e.csv")
+
+
+def test_stretches_summarise_each_span_of_env_steps(tmp_path):
+    """Two stretches of 8192 env-steps: the curriculum where each ends, the mean of its
+    training shares, its evaluations; a stretch with no evaluation says so."""
+    from giveway.analysis.runs import stretches, stretches_markdown
+
+    run = tmp_path / "run"
+    _write(run, "frames", [(4096, 4096), (8192, 8192), (12288, 12288), (16384, 16384)])
+    _write(run, "train/timeout", [(4096, 10.0), (8192, 30.0), (12288, 90.0), (16384, 100.0)])
+    _write(run, "curriculum/gap_mean", [(4096, 2.0), (8192, 1.9), (12288, 1.9), (16384, 1.8)])
+    _write(run, "curriculum/k_mean", [(4096, 0.0), (8192, 0.0), (12288, 0.0), (16384, 0.0)])
+    _write(run, "time/minutes", [(4096, 0.1), (8192, 0.2), (12288, 0.3), (16384, 0.4)])
+    _write(run, "eval/success", [(8192, 25.0), (4096, 75.0)])
+    rows = stretches(load_run(run), 8192)
+    assert [(r["from"], r["upto"]) for r in rows] == [(0, 8192), (8192, 16384)]
+    assert [r["gap"] for r in rows] == [1.9, 1.8]
+    assert [r["train/timeout"] for r in rows] == [20.0, 95.0]
+    assert (rows[0]["eval_mean"], rows[0]["eval_best"]) == (50.0, 75.0)
+    assert np.isnan(rows[1]["eval_mean"]) and np.isnan(rows[0]["train/goal_success"])
+    text = stretches_markdown(rows)
+    assert "| 0.0–0.0 M | 1.90 | 0 | 0.2 | – / – / – / 20 / – | 50, 75 |" in text
+    assert text.splitlines()[-1].endswith("| – |")
+    with pytest.raises(ValueError, match="positive"):
+        stretches(load_run(run), 0)
