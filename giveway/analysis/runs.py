@@ -12,8 +12,9 @@ from __future__ import annotations
 
 import csv
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -179,36 +180,39 @@ _SHARES = (
 
 
 def stretches(table: dict[str, np.ndarray], every: int) -> list[dict[str, float]]:
-    """`load_run`'s table cut into stretches of `every` env-steps: per stretch its end
-    ("upto"), the gap, k and minutes at its last logged batch, the mean of each training
-    share, and the mean and best periodic evaluation (NaN where none fell inside)."""
+    """`load_run`'s table cut into stretches of `every` env-steps: per stretch its last
+    logged env-step ("upto"), the gap, k and minutes at its last logged batch, the mean of
+    each training share, and the mean and best periodic evaluation (NaN where none fell
+    inside)."""
     if every <= 0:
         raise ValueError(f"every must be a positive number of env-steps, not {every}")
     frames = table["frames"]
-    n = len(frames)
+
+    def logged(key: str, inside: np.ndarray) -> np.ndarray:
+        col = table.get(key, np.full(len(frames), np.nan))[inside]
+        return col[np.isfinite(col)]
+
+    def stat(values: np.ndarray, how: Callable[[np.ndarray], Any]) -> float:
+        return float(how(values)) if values.size else math.nan
+
     rows = []
     for start in range(0, int(frames.max(initial=0)), every):
         inside = (frames > start) & (frames <= start + every)
         if not inside.any():
             continue
-        row: dict[str, float] = {"from": float(start), "upto": float(start + every)}
-        for key, name in (
-            ("curriculum/gap_mean", "gap"),
-            ("curriculum/k_mean", "k"),
-            ("time/minutes", "minutes"),
-        ):
-            col = table.get(key, np.full(n, np.nan))[inside]
-            col = col[np.isfinite(col)]
-            row[name] = float(col[-1]) if col.size else math.nan
-        for key in _SHARES:
-            col = table.get(key, np.full(n, np.nan))[inside]
-            col = col[np.isfinite(col)]
-            row[key] = float(col.mean()) if col.size else math.nan
-        ev = table.get("eval/success", np.full(n, np.nan))[inside]
-        ev = ev[np.isfinite(ev)]
-        row["eval_mean"] = float(ev.mean()) if ev.size else math.nan
-        row["eval_best"] = float(ev.max()) if ev.size else math.nan
-        rows.append(row)
+        ev = logged("eval/success", inside)
+        rows.append(
+            {
+                "from": float(start),
+                "upto": float(frames[inside][-1]),
+                "gap": stat(logged("curriculum/gap_mean", inside), lambda v: v[-1]),
+                "k": stat(logged("curriculum/k_mean", inside), lambda v: v[-1]),
+                "minutes": stat(logged("time/minutes", inside), lambda v: v[-1]),
+                **{key: stat(logged(key, inside), np.mean) for key in _SHARES},
+                "eval_mean": stat(ev, np.mean),
+                "eval_best": stat(ev, np.max),
+            }
+        )
     return rows
 
 
