@@ -1,7 +1,8 @@
-"""MAPPO from TorchRL parts: MAPPOLoss (clipped PPO with a centralised critic), its default
+"""MAPPO from TorchRL parts: MAPPOLoss (clipped PPO with a centralised critic), its
 MultiAgentGAE, RunningValueNorm on the critic targets, and a replay buffer that samples each
 batch's robot-steps without replacement; `update` runs the PPO epochs over a collected
-batch. Nothing here is a hand-written loss or advantage.
+batch. Nothing here is a hand-written loss or advantage: `state_values` only decides on
+which states the critic runs before TorchRL's GAE reads the values.
 """
 
 from __future__ import annotations
@@ -56,9 +57,11 @@ def make_learner(model: ModelConfig, algo: AlgoConfig, env: EnvBase) -> Learner:
         terminated=("agents", "terminated"),
     )
 
-    # MultiAgentGAE, not `shifted`: that reads a slot's next value off the following step,
-    # which after a time-out is the value of the next episode's start
-    loss.make_value_estimator(ValueEstimators.MAGAE, gamma=algo.gamma, lmbda=algo.lmbda)
+    # MultiAgentGAE on the values `state_values` writes into the batch (value_network=None:
+    # the estimator reads them rather than calling the critic on every state and next state)
+    loss.make_value_estimator(
+        ValueEstimators.MAGAE, gamma=algo.gamma, lmbda=algo.lmbda, value_network=None
+    )
     optimizer = torch.optim.Adam(loss.parameters(), lr=algo.lr)
     buffer = ReplayBuffer(
         storage=LazyTensorStorage(algo.frames_per_batch * max(1, algo.workers)),
@@ -88,12 +91,36 @@ def adapt_lr(optimizer: torch.optim.Optimizer, kl: float, algo: AlgoConfig) -> N
             group["lr"] = min(group["lr"] * 1.5, algo.lr_max)
 
 
+VALUE = ("agents", "state_value")
+
+
+@torch.no_grad()
+def state_values(critic: torch.nn.Module, batch: Any) -> None:
+    """Write the critic's values at every state and next state of a collected [slots, time]
+    batch, running the critic once per state. A step's next state is the following step's
+    state except where the episode ended (the collector reset the slot) and at the batch's
+    last step, so only there does the critic read ("next", ...). TorchRL's two-call path runs
+    it on every next state too, a third of the update's time here; its `shifted=True` path
+    gives the same values but its scatter copies of the maps took as long (README,
+    "Training"). `tests/training/test_mappo.py` checks the values against TorchRL's."""
+    value = critic(batch.select(*critic.in_keys))[VALUE]
+    ends = batch["next", "done"].squeeze(-1).clone()  # [slots, time]
+    ends[..., -1] = True
+    next_value = torch.empty_like(value)
+    next_value[..., :-1, :, :] = value[..., 1:, :, :]
+    next_value[ends] = critic(batch["next"].select(*critic.in_keys)[ends])[VALUE]
+    batch.set(VALUE, value)
+    batch.set(("next", *VALUE), next_value)
+
+
 def update(learner: Learner, batch: Any, algo: AlgoConfig) -> dict[str, float]:
     """GAE, then PPO epochs over minibatches sampled without replacement."""
+    state_values(learner.critic, batch)
     with torch.no_grad():
         learner.loss.value_estimator(batch)
     learner.buffer.empty()
-    learner.buffer.extend(batch.reshape(-1))
+    # the loss reads the advantage and value target GAE wrote: "next" (half the maps) stays out
+    learner.buffer.extend(batch.exclude("next").reshape(-1))
     n_mb = max(1, batch.numel() // learner.buffer.batch_size)
     sums = dict.fromkeys(LOSS_KEYS, 0.0)
     steps, kl = 0, 0.0
