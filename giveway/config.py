@@ -190,6 +190,12 @@ class AlgoConfig:
     # the start for `end_to_end`): passing 0.85 m untouched needs a narrower policy than
     # learning to drive does. None keeps `entropy_coeff` throughout
     entropy_coeff_at_target: float | None = None
+    # ours: the entropy weight while the mean time-out share of the training episodes over the
+    # last `stall_batches` batches is at least `stall_timeout` % (the robots stopped before
+    # the wall; `giveway/training/entropy.py`). None: off
+    entropy_coeff_stalled: float | None = None
+    stall_timeout: float = 50.0
+    stall_batches: int = 5
     critic_coeff: float = 1.0
     max_grad_norm: float = 1.0
     target_kl: float | None = 0.05  # stop a batch's update once a minibatch's KL exceeds it

@@ -8,6 +8,9 @@ lmbda: 0.95
 clip_epsilon: 0.2
 entropy_coeff: 0.005
 entropy_coeff_at_target: null  # the entropy weight once every slot is at the target gap (null: entropy_coeff; 0.002 measured no gain)
+entropy_coeff_stalled: null    # ours: the entropy weight while the training episodes mostly time out (null: off)
+stall_timeout: 50.0            # % of the training episodes timed out, mean of the last stall_batches batches
+stall_batches: 5
 critic_coeff: 1.0
 max_grad_norm: 1.0
 lr_schedule: constant    # constant | kl_adaptive (lr follows the minibatch KL towards desired_kl)

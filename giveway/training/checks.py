@@ -35,8 +35,16 @@ def check(cfg: TrainConfig) -> None:
             "algo.epochs >= 1, algo.lr > 0 and algo.total_frames >= "
             "algo.frames_per_batch are required"
         )
-    if a.entropy_coeff < 0 or (a.entropy_coeff_at_target or 0.0) < 0:
-        raise ValueError("algo.entropy_coeff and algo.entropy_coeff_at_target must be >= 0")
+    if min(a.entropy_coeff, a.entropy_coeff_at_target or 0.0, a.entropy_coeff_stalled or 0.0) < 0:
+        raise ValueError(
+            "algo.entropy_coeff, algo.entropy_coeff_at_target and algo.entropy_coeff_stalled "
+            "must be >= 0"
+        )
+    if a.stall_batches < 1 or not 0.0 <= a.stall_timeout <= 100.0:
+        raise ValueError(
+            f"algo.stall_batches={a.stall_batches} must be >= 1 and "
+            f"algo.stall_timeout={a.stall_timeout} a share in [0, 100] %"
+        )
     if a.lr_schedule not in LR_SCHEDULES:
         raise ValueError(
             f"algo.lr_schedule: unknown schedule {a.lr_schedule!r}; known: {list(LR_SCHEDULES)}"

@@ -29,6 +29,7 @@ from giveway.curricula import Curriculum, Hook, Slots, make_curriculum
 from giveway.env import make_slot_params
 from giveway.training.checkpoint import load_checkpoint, save_checkpoint
 from giveway.training.checks import check
+from giveway.training.entropy import entropy_coeff
 from giveway.training.envs import EnvFactory, make_env, worker_seed
 from giveway.training.mappo import Learner, make_learner, update
 from giveway.training.periodic_eval import PeriodicEvaluation
@@ -177,6 +178,7 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
         "seconds": 0.0,
         "target_frames": None,
         "best_eval": None,  # the best periodic evaluation success so far (best.pt)
+        "timeouts": [],  # the last batches' training time-out shares (algo.entropy_coeff_stalled)
     }
     if resume is not None:
         restore(cfg, resume, resume_from, learner, curriculum, hooks, local_env.base_env, counters)
@@ -240,9 +242,12 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
             for hook in all_hooks:
                 hook.on_batch_collected(batch)
             metrics = _batch_metrics(batch, curriculum)
-            if cfg.algo.entropy_coeff_at_target is not None and curriculum.done:
-                learner.loss.entropy_coeff = cfg.algo.entropy_coeff_at_target
-            metrics["train/entropy_coeff"] = float(learner.loss.entropy_coeff)
+            if "train/timeout" in metrics:  # a batch in which episodes ended
+                recent = [*counters["timeouts"], metrics["train/timeout"]]
+                counters["timeouts"] = recent[-cfg.algo.stall_batches :]
+            coeff = entropy_coeff(cfg.algo, curriculum.done, counters["timeouts"])
+            learner.loss.entropy_coeff.fill_(coeff)
+            metrics["train/entropy_coeff"] = coeff
             metrics |= update(learner, batch, cfg.algo)
             if workers > 1:
                 collector.update_policy_weights_()

@@ -163,6 +163,22 @@ def test_entropy_weight_switches_once_every_slot_is_at_the_target(tmp_path):
         train(cfg(tmp_path / "bad", "algo.entropy_coeff_at_target=-0.1"))
 
 
+def test_entropy_weight_rises_while_the_training_episodes_time_out(tmp_path):
+    # 1 s episodes: every slot times out inside each 16-step batch
+    stall = ["env.episode_seconds=1.0", "algo.entropy_coeff_stalled=0.05"]
+    train(cfg(tmp_path, *stall, "algo.stall_batches=2", "algo.stall_timeout=50"))
+    timeouts = [v for _, v in scalars(tmp_path, "train/timeout")]
+    assert min(timeouts) >= 50.0
+    assert [v for _, v in scalars(tmp_path, "train/entropy_coeff")] == pytest.approx(
+        [0.005, 0.05, 0.05, 0.05]  # the first batch alone is too few to judge
+    )
+    state = load_checkpoint(tmp_path / "checkpoint.pt")
+    assert float(state["loss"]["entropy_coeff"]) == pytest.approx(0.05)
+    assert state["counters"]["timeouts"] == timeouts[-2:]
+    with pytest.raises(ValueError, match="stall_timeout"):
+        train(cfg(tmp_path / "bad", "algo.stall_timeout=150"))
+
+
 def test_resume_can_restart_the_curriculum_under_new_randomisation(tmp_path):
     # a policy past its gap curriculum, re-run through it on randomised layouts
     train(cfg(tmp_path, *EVERY_SUCCESS, "curriculum=end_to_end"))

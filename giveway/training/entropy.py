@@ -1,0 +1,32 @@
+"""The entropy weight of each batch's update.
+
+`algo.entropy_coeff` by default; `algo.entropy_coeff_at_target` once every slot's curricula
+are done; `algo.entropy_coeff_stalled` while most recent training episodes time out. The last
+is ours, for the one failure behind every stalled run (README, "Training status"): the robots
+(usually the follower, once the leader is through) learn to stop before the wall, and a
+stopped policy's actions narrow until no attempt reaches the gap; a wider policy keeps trying.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from giveway.config import AlgoConfig
+
+
+def stalled(algo: AlgoConfig, timeouts: Sequence[float]) -> bool:
+    """Whether the last `algo.stall_batches` batches (with episodes ending) averaged at least
+    `algo.stall_timeout` % of their training episodes timed out."""
+    if len(timeouts) < algo.stall_batches:
+        return False
+    recent = timeouts[-algo.stall_batches :]
+    return sum(recent) / len(recent) >= algo.stall_timeout
+
+
+def entropy_coeff(algo: AlgoConfig, curricula_done: bool, timeouts: Sequence[float]) -> float:
+    """The weight for this batch; `timeouts` are the batches' time-out shares (%), oldest first."""
+    if algo.entropy_coeff_stalled is not None and stalled(algo, timeouts):
+        return algo.entropy_coeff_stalled
+    if algo.entropy_coeff_at_target is not None and curricula_done:
+        return algo.entropy_coeff_at_target
+    return algo.entropy_coeff

@@ -1,0 +1,24 @@
+import pytest
+
+from giveway.config import AlgoConfig
+from giveway.training.entropy import entropy_coeff, stalled
+
+
+def test_the_weight_rises_only_after_enough_batches_mostly_timed_out():
+    algo = AlgoConfig(entropy_coeff=0.005, entropy_coeff_stalled=0.02, stall_batches=3)
+    assert not stalled(algo, [90.0, 90.0])  # too few batches to judge
+    assert stalled(algo, [0.0, 60.0, 50.0, 45.0])  # the last three average 51.7 %
+    assert not stalled(algo, [90.0, 60.0, 40.0, 45.0])  # older batches do not count
+    assert entropy_coeff(algo, False, [100.0] * 3) == 0.02
+    assert entropy_coeff(algo, False, [10.0] * 3) == 0.005
+
+
+def test_stalled_wins_over_the_target_weight_and_off_means_off():
+    algo = AlgoConfig(
+        entropy_coeff=0.005, entropy_coeff_at_target=0.002, entropy_coeff_stalled=0.02
+    )
+    full = [100.0] * algo.stall_batches
+    assert entropy_coeff(algo, True, full) == 0.02
+    assert entropy_coeff(algo, True, [0.0] * algo.stall_batches) == 0.002
+    off = AlgoConfig(entropy_coeff=0.005)
+    assert entropy_coeff(off, False, full) == pytest.approx(0.005)
