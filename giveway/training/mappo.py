@@ -100,9 +100,9 @@ def state_values(critic: torch.nn.Module, batch: Any) -> None:
     batch, running the critic once per state. A step's next state is the following step's
     state except where the episode ended (the collector reset the slot) and at the batch's
     last step, so only there does the critic read ("next", ...). TorchRL's two-call path runs
-    it on every next state too, a third of the update's time here; its `shifted=True` path
-    gives the same values but its scatter copies of the maps took as long (README,
-    "Training"). `tests/training/test_mappo.py` checks the values against TorchRL's."""
+    it on every next state too (0.75 s of a 2.5 s update, session 21); its `shifted=True`
+    path gives the same values but its scatter copies of the maps took as long (README,
+    "Performance"). `tests/training/test_mappo.py` checks the values against TorchRL's."""
     value = critic(batch.select(*critic.in_keys))[VALUE]
     ends = batch["next", "done"].squeeze(-1).clone()  # [slots, time]
     ends[..., -1] = True
