@@ -103,6 +103,8 @@ def state_values(critic: torch.nn.Module, batch: Any) -> None:
     it on every next state too (0.75 s of a 2.5 s update, session 21); its `shifted=True`
     path gives the same values but its scatter copies of the maps took as long (README,
     "Performance"). `tests/training/test_mappo.py` checks the values against TorchRL's."""
+    if batch.names[-1] != "time":  # the collectors' layout; another would pair wrong steps
+        raise ValueError(f"state_values needs time as the last batch dim, got {batch.names}")
     value = critic(batch.select(*critic.in_keys))[VALUE]
     ends = batch["next", "done"].squeeze(-1).clone()  # [slots, time]
     ends[..., -1] = True

@@ -64,3 +64,5 @@ def test_update_trains_on_a_batch_without_its_next_states():
     assert torch.isfinite(torch.tensor(out["train/loss_objective"]))
     after = list(learner.loss.parameters())
     assert any(not torch.equal(a, p) for a, p in zip(before, after, strict=True))
+    with pytest.raises(ValueError, match="time as the last batch dim"):
+        state_values(learner.critic, batch.transpose(0, 1))  # steps would pair with slots
