@@ -21,6 +21,8 @@ from torchrl.objectives.multiagent import MAPPOLoss
 from giveway.config import AlgoConfig, ModelConfig
 from giveway.policies.models import make_actor, make_critic
 
+VALUE = ("agents", "state_value")  # the critic's output, the loss's and GAE's value key
+
 
 @dataclass
 class Learner:
@@ -51,7 +53,7 @@ def make_learner(model: ModelConfig, algo: AlgoConfig, env: EnvBase) -> Learner:
     loss.set_keys(
         action=("agents", "action"),
         sample_log_prob=("agents", "action_log_prob"),
-        value=("agents", "state_value"),
+        value=VALUE,
         reward=("agents", "reward"),
         done=("agents", "done"),
         terminated=("agents", "terminated"),
@@ -89,9 +91,6 @@ def adapt_lr(optimizer: torch.optim.Optimizer, kl: float, algo: AlgoConfig) -> N
             group["lr"] = max(group["lr"] / 1.5, algo.lr_min)
         elif kl < algo.desired_kl / 2.0:
             group["lr"] = min(group["lr"] * 1.5, algo.lr_max)
-
-
-VALUE = ("agents", "state_value")
 
 
 @torch.no_grad()
