@@ -192,10 +192,13 @@ class AlgoConfig:
     entropy_coeff_at_target: float | None = None
     # ours: the entropy weight while the mean time-out share of the training episodes over the
     # last `stall_batches` batches is at least `stall_timeout` % (the robots stopped before
-    # the wall; `giveway/training/entropy.py`). None: off
+    # the wall; `giveway/training/schedule.py`). None: off
     entropy_coeff_stalled: float | None = None
     stall_timeout: float = 50.0
     stall_batches: int = 5
+    # the learning rate once every slot's curricula are done (constant schedule only; None:
+    # `lr` throughout; `giveway/training/schedule.py`)
+    lr_at_target: float | None = None
     critic_coeff: float = 1.0
     max_grad_norm: float = 1.0
     target_kl: float | None = 0.05  # stop a batch's update once a minibatch's KL exceeds it

@@ -11,6 +11,7 @@ entropy_coeff_at_target: null  # the entropy weight once every slot is at the ta
 entropy_coeff_stalled: null    # ours: the entropy weight while the training episodes mostly time out (null: off)
 stall_timeout: 50.0            # % of the training episodes timed out, mean of the last stall_batches batches
 stall_batches: 5
+lr_at_target: null             # the learning rate once every slot is at the target gap (null: lr; constant schedule only)
 critic_coeff: 1.0
 max_grad_norm: 1.0
 lr_schedule: constant    # constant | kl_adaptive (lr follows the minibatch KL towards desired_kl)

@@ -49,6 +49,11 @@ def check(cfg: TrainConfig) -> None:
         raise ValueError(
             f"algo.lr_schedule: unknown schedule {a.lr_schedule!r}; known: {list(LR_SCHEDULES)}"
         )
+    if a.lr_at_target is not None and (a.lr_at_target <= 0 or a.lr_schedule != "constant"):
+        raise ValueError(
+            f"algo.lr_at_target={a.lr_at_target}: must be > 0, with algo.lr_schedule=constant "
+            "(an adaptive schedule sets its own rate)"
+        )
     if a.lr_schedule == "kl_adaptive" and not (
         0 < a.lr_min <= a.lr <= a.lr_max and a.desired_kl > 0
     ):

@@ -29,7 +29,6 @@ from giveway.curricula import Curriculum, Hook, Slots, make_curriculum
 from giveway.env import make_slot_params
 from giveway.training.checkpoint import load_checkpoint, save_checkpoint
 from giveway.training.checks import check
-from giveway.training.entropy import entropy_coeff
 from giveway.training.envs import EnvFactory, make_env, worker_seed
 from giveway.training.mappo import Learner, make_learner, update
 from giveway.training.periodic_eval import PeriodicEvaluation
@@ -41,6 +40,7 @@ from giveway.training.resume import (
     resume_path,
     rng_state,
 )
+from giveway.training.schedule import entropy_coeff, learning_rate
 
 _STOP = threading.Event()  # set by `request_stop` (e.g. from a signal handler)
 
@@ -248,6 +248,9 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
             coeff = entropy_coeff(cfg.algo, curriculum.done, counters["timeouts"])
             learner.loss.entropy_coeff.fill_(coeff)
             metrics["train/entropy_coeff"] = coeff
+            if cfg.algo.lr_schedule == "constant":
+                for group in learner.optimizer.param_groups:
+                    group["lr"] = learning_rate(cfg.algo, curriculum.done)
             metrics |= update(learner, batch, cfg.algo)
             if workers > 1:
                 collector.update_policy_weights_()

@@ -150,17 +150,24 @@ def test_resume_auto_leaves_a_run_stopped_at_max_minutes(tmp_path):
     assert load_checkpoint(tmp_path / "checkpoint.pt")["counters"] == before
 
 
-def test_entropy_weight_switches_once_every_slot_is_at_the_target(tmp_path):
+def test_entropy_weight_and_lr_switch_once_every_slot_is_at_the_target(tmp_path):
     # end_to_end is at the target from the first batch; bootstrap_gap is not for 4 batches
-    train(cfg(tmp_path / "e2e", "curriculum=end_to_end", "algo.entropy_coeff_at_target=0.0"))
+    at_target = ["algo.entropy_coeff_at_target=0.0", "algo.lr=1e-4", "algo.lr_at_target=3e-4"]
+    train(cfg(tmp_path / "e2e", "curriculum=end_to_end", *at_target))
     assert [v for _, v in scalars(tmp_path / "e2e", "train/entropy_coeff")] == [0.0] * 4
-    assert float(load_checkpoint(tmp_path / "e2e" / "checkpoint.pt")["loss"]["entropy_coeff"]) == 0
-    train(cfg(tmp_path / "bg", "algo.entropy_coeff=0.003", "algo.entropy_coeff_at_target=0.0"))
+    assert [v for _, v in scalars(tmp_path / "e2e", "train/lr")] == pytest.approx([3e-4] * 4)
+    state = load_checkpoint(tmp_path / "e2e" / "checkpoint.pt")
+    assert float(state["loss"]["entropy_coeff"]) == 0
+    assert state["optimizer"]["param_groups"][0]["lr"] == pytest.approx(3e-4)
+    train(cfg(tmp_path / "bg", "algo.entropy_coeff=0.003", *at_target))
     assert [v for _, v in scalars(tmp_path / "bg", "train/entropy_coeff")] == pytest.approx(
         [0.003] * 4
     )
+    assert [v for _, v in scalars(tmp_path / "bg", "train/lr")] == pytest.approx([1e-4] * 4)
     with pytest.raises(ValueError, match="entropy_coeff_at_target"):
         train(cfg(tmp_path / "bad", "algo.entropy_coeff_at_target=-0.1"))
+    with pytest.raises(ValueError, match="lr_at_target"):
+        train(cfg(tmp_path / "bad2", "algo.lr_at_target=3e-4", "algo.lr_schedule=kl_adaptive"))
 
 
 def test_entropy_weight_rises_while_the_training_episodes_time_out(tmp_path):

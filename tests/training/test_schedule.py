@@ -1,7 +1,7 @@
 import pytest
 
 from giveway.config import AlgoConfig
-from giveway.training.entropy import entropy_coeff, stalled
+from giveway.training.schedule import entropy_coeff, learning_rate, stalled
 
 
 def test_the_weight_rises_only_after_enough_batches_mostly_timed_out():
@@ -22,3 +22,10 @@ def test_stalled_wins_over_the_target_weight_and_off_means_off():
     assert entropy_coeff(algo, True, [0.0] * algo.stall_batches) == 0.002
     off = AlgoConfig(entropy_coeff=0.005)
     assert entropy_coeff(off, False, full) == pytest.approx(0.005)
+
+
+def test_the_learning_rate_changes_only_at_the_target_and_only_when_set():
+    algo = AlgoConfig(lr=1e-4, lr_at_target=3e-4)
+    assert learning_rate(algo, False) == 1e-4
+    assert learning_rate(algo, True) == 3e-4
+    assert learning_rate(AlgoConfig(lr=1e-4), True) == 1e-4

@@ -1,10 +1,15 @@
-"""The entropy weight of each batch's update.
+"""The entropy weight and learning rate of each batch's update.
 
-`algo.entropy_coeff` by default; `algo.entropy_coeff_at_target` once every slot's curricula
+Entropy: `algo.entropy_coeff` by default; `algo.entropy_coeff_at_target` once every slot's curricula
 are done; `algo.entropy_coeff_stalled` while most recent training episodes time out. The last
 is ours, for the one failure behind every stalled run (README, "Training status"): the robots
 (usually the follower, once the leader is through) learn to stop before the wall, and a
 stopped policy's actions narrow until no attempt reaches the gap; a wider policy keeps trying.
+
+Learning rate: `algo.lr`, or `algo.lr_at_target` once every slot's curricula are done: at
+0.85 m the policy learns to pass untouched with per-batch KL near 0.006, far below the
+`algo.target_kl` stop, so the step size there is a knob of its own (the bootstrap needed the
+small one: larger rates collapsed it, `results/probes/` session 3).
 """
 
 from __future__ import annotations
@@ -30,3 +35,10 @@ def entropy_coeff(algo: AlgoConfig, curricula_done: bool, timeouts: Sequence[flo
     if algo.entropy_coeff_at_target is not None and curricula_done:
         return algo.entropy_coeff_at_target
     return algo.entropy_coeff
+
+
+def learning_rate(algo: AlgoConfig, curricula_done: bool) -> float:
+    """The constant schedule's rate for this batch (`algo.lr_schedule=constant` only)."""
+    if algo.lr_at_target is not None and curricula_done:
+        return algo.lr_at_target
+    return algo.lr
