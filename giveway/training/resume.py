@@ -107,7 +107,8 @@ def restore(
 ) -> None:
     """Continue from checkpoint `resume` (read from `path`): networks and optimiser, the
     curricula and hooks (unless `resume_curriculum=false`), the random streams and counters.
-    The step sizes are this config's, so a long run may go on with a smaller learning rate or
+    The step sizes are this config's (the loop sets both before every update,
+    `giveway/training/schedule.py`), so a long run may go on with a smaller learning rate or
     entropy weight (`resume=... algo.lr=5e-5`); an adaptive schedule goes on where it was."""
     try:
         was = resume["config"]["model"].get("map_history", 1)
@@ -132,10 +133,6 @@ def restore(
         raise CheckpointError(
             f"checkpoint {path} does not fit this config: {str(err).splitlines()[0]}"
         ) from None
-    if cfg.algo.lr_schedule == "constant":
-        for group in learner.optimizer.param_groups:
-            group["lr"] = cfg.algo.lr
-    learner.loss.entropy_coeff = cfg.algo.entropy_coeff
     counters.update(resume["counters"])
     if Path(path).resolve().parent != Path(cfg.run_dir).resolve():
         counters["best_eval"] = None  # a new run_dir keeps its own best.pt from the start

@@ -1,10 +1,11 @@
 """The entropy weight and learning rate of each batch's update.
 
-Entropy: `algo.entropy_coeff` by default; `algo.entropy_coeff_at_target` once every slot's curricula
-are done; `algo.entropy_coeff_stalled` while most recent training episodes time out. The last
-is ours, for the one failure behind every stalled run (README, "Training status"): the robots
-(usually the follower, once the leader is through) learn to stop before the wall, and a
-stopped policy's actions narrow until no attempt reaches the gap; a wider policy keeps trying.
+Entropy: `algo.entropy_coeff` by default; `algo.entropy_coeff_at_target` once every slot's
+curricula are done; `algo.entropy_coeff_stalled` while most recent training episodes time
+out. The last is ours, for the one failure behind every stalled run (README, "Training
+status"): the robots (usually the follower, once the leader is through) learn to stop before
+the wall, and a stopped policy's actions narrow until no attempt reaches the gap; a wider
+policy keeps trying.
 
 Learning rate: `algo.lr`, or `algo.lr_at_target` once every slot's curricula are done: at
 0.85 m the policy learns to pass untouched with per-batch KL near 0.006, far below the
