@@ -27,6 +27,7 @@ from tqdm import tqdm
 from giveway.config import TARGET_SUCCESS, TrainConfig, replace, structured
 from giveway.curricula import Curriculum, Hook, Slots, make_curriculum
 from giveway.env import make_slot_params
+from giveway.training import schedule
 from giveway.training.checkpoint import load_checkpoint, save_checkpoint
 from giveway.training.checks import check
 from giveway.training.envs import EnvFactory, make_env, worker_seed
@@ -40,7 +41,6 @@ from giveway.training.resume import (
     resume_path,
     rng_state,
 )
-from giveway.training.schedule import entropy_coeff, learning_rate
 
 _STOP = threading.Event()  # set by `request_stop` (e.g. from a signal handler)
 
@@ -245,12 +245,7 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
             if "train/timeout" in metrics:  # a batch in which episodes ended
                 recent = [*counters["timeouts"], metrics["train/timeout"]]
                 counters["timeouts"] = recent[-cfg.algo.stall_batches :]
-            coeff = entropy_coeff(cfg.algo, curriculum.done, counters["timeouts"])
-            learner.loss.entropy_coeff.fill_(coeff)
-            metrics["train/entropy_coeff"] = coeff
-            if cfg.algo.lr_schedule == "constant":
-                for group in learner.optimizer.param_groups:
-                    group["lr"] = learning_rate(cfg.algo, curriculum.done)
+            metrics |= schedule.apply(learner, cfg.algo, curriculum.done, counters["timeouts"])
             metrics |= update(learner, batch, cfg.algo)
             if workers > 1:
                 collector.update_policy_weights_()

@@ -107,8 +107,8 @@ def restore(
 ) -> None:
     """Continue from checkpoint `resume` (read from `path`): networks and optimiser, the
     curricula and hooks (unless `resume_curriculum=false`), the random streams and counters.
-    The step sizes are this config's (the loop sets both before every update,
-    `giveway/training/schedule.py`), so a long run may go on with a smaller learning rate or
+    The step sizes are this config's (`schedule.apply` sets both before every
+    update), so a long run may go on with a smaller learning rate or
     entropy weight (`resume=... algo.lr=5e-5`); an adaptive schedule goes on where it was."""
     try:
         was = resume["config"]["model"].get("map_history", 1)

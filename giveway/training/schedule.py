@@ -7,10 +7,13 @@ status"): the robots (usually the follower, once the leader is through) learn to
 the wall, and a stopped policy's actions narrow until no attempt reaches the gap; a wider
 policy keeps trying.
 
-Learning rate: `algo.lr`, or `algo.lr_at_target` once every slot's curricula are done: at
-0.85 m the policy learns to pass untouched with per-batch KL near 0.006, far below the
-`algo.target_kl` stop, so the step size there is a knob of its own (the bootstrap needed the
-small one: larger rates collapsed it, `results/probes/` session 3).
+Learning rate (constant schedule; `kl_adaptive` sets its own): `algo.lr`, or
+`algo.lr_at_target` once every slot's curricula are done. At 0.85 m the per-batch KL is near
+0.006, far below the `algo.target_kl` stop, so the rate there was worth its own knob; measured
+from a run's arrival at 0.85 m (session 22), 3e-4 made the robots stop and 5e-5 left the
+contacts where they were, so it is off by default.
+
+`apply` sets both on the learner before each update, the one place that does.
 """
 
 from __future__ import annotations
@@ -18,6 +21,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from giveway.config import AlgoConfig
+from giveway.training.mappo import Learner
 
 
 def stalled(algo: AlgoConfig, timeouts: Sequence[float]) -> bool:
@@ -43,3 +47,15 @@ def learning_rate(algo: AlgoConfig, curricula_done: bool) -> float:
     if algo.lr_at_target is not None and curricula_done:
         return algo.lr_at_target
     return algo.lr
+
+
+def apply(
+    learner: Learner, algo: AlgoConfig, curricula_done: bool, timeouts: Sequence[float]
+) -> dict[str, float]:
+    """Set this batch's entropy weight and (constant schedule) learning rate; their metrics."""
+    coeff = entropy_coeff(algo, curricula_done, timeouts)
+    learner.loss.entropy_coeff.fill_(coeff)
+    if algo.lr_schedule == "constant":
+        for group in learner.optimizer.param_groups:
+            group["lr"] = learning_rate(algo, curricula_done)
+    return {"train/entropy_coeff": coeff}
