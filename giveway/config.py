@@ -210,6 +210,8 @@ class AlgoConfig:
     lr_max: float = 1e-3
     reward_scale: float = 0.001  # rewards x this for the optimiser (logs stay in SPEC units)
     value_norm: bool = False  # RunningValueNorm inside MAPPOLoss
+    # standardise the advantages per robot over each minibatch (MAPPOLoss's default)
+    normalize_advantage: bool = True
     # each robot's optimiser reward is the robots' mean (a cooperative objective; the SPEC's
     # rewards are per robot, so this is a reported deviation, off by default)
     team_reward: bool = False

@@ -21,6 +21,7 @@ lr_max: 1.0e-3
 target_kl: 0.05          # stop a batch's update once a minibatch's approximate KL exceeds this (null: off)
 reward_scale: 0.001     # rewards x this for the optimiser; logged returns stay in SPEC units
 value_norm: false       # RunningValueNorm inside MAPPOLoss
+normalize_advantage: true  # standardise advantages per robot over each minibatch (MAPPOLoss's default)
 team_reward: true       # optimiser reward = the robots' mean: the yielder shares the leader's arrival (a reported deviation; logs keep per-robot SPEC rewards)
 collector: single        # single | multi_sync
 workers: 2

@@ -49,6 +49,7 @@ def make_learner(model: ModelConfig, algo: AlgoConfig, env: EnvBase) -> Learner:
         entropy_coeff=algo.entropy_coeff,
         critic_coeff=algo.critic_coeff,
         value_norm=RunningValueNorm(shape=1) if algo.value_norm else None,
+        normalize_advantage=algo.normalize_advantage,
     )
     loss.set_keys(
         action=("agents", "action"),

@@ -12,7 +12,7 @@ from giveway.training.envs import make_env
 from giveway.training.mappo import make_learner, state_values, update
 
 
-def _collected(map_history: int = 1):
+def _collected(map_history: int = 1, algo: AlgoConfig | None = None):
     cfg = TrainConfig()
     cfg.model = replace(cfg.model, map_history=map_history)
     # 1.5 s episodes: every slot times out (and some robots collide) inside the 40-step batch
@@ -21,7 +21,7 @@ def _collected(map_history: int = 1):
     )
     torch.manual_seed(0)
     env = make_env(cfg, make_slot_params(cfg.env.num_envs, cfg.env), seed=0)
-    learner = make_learner(cfg.model, AlgoConfig(minibatch_size=64), env)
+    learner = make_learner(cfg.model, algo or AlgoConfig(minibatch_size=64), env)
     collector = Collector(
         env,
         learner.actor,
@@ -66,3 +66,20 @@ def test_update_trains_on_a_batch_without_its_next_states():
     assert any(not torch.equal(a, p) for a, p in zip(before, after, strict=True))
     with pytest.raises(ValueError, match="time as the last batch dim"):
         state_values(learner.critic, batch.transpose(0, 1))  # steps would pair with slots
+
+
+@pytest.mark.parametrize("normalize", [True, False])
+def test_normalize_advantage_makes_the_objective_scale_free(normalize):
+    """`algo.normalize_advantage` reaches MAPPOLoss: standardised advantages leave the
+    objective unchanged when every advantage is scaled; raw ones scale with it."""
+    learner, batch = _collected(algo=AlgoConfig(minibatch_size=64, normalize_advantage=normalize))
+    state_values(learner.critic, batch)
+    with torch.no_grad():
+        learner.loss.value_estimator(batch)
+    sample = batch.exclude("next").reshape(-1)[:32]
+    scaled = sample.clone()
+    scaled["advantage"] = 10.0 * sample["advantage"]
+    with torch.no_grad():
+        a = learner.loss(sample)["loss_objective"]
+        b = learner.loss(scaled)["loss_objective"]
+    assert torch.allclose(a, b, atol=1e-6) == normalize
