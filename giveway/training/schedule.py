@@ -1,11 +1,13 @@
 """The entropy weight and learning rate of each batch's update.
 
-Entropy: `algo.entropy_coeff` by default; `algo.entropy_coeff_at_target` once every slot's
-curricula are done; `algo.entropy_coeff_stalled` while most recent training episodes time
-out. The last is ours, for the one failure behind every stalled run (README, "Training
-status"): the robots (usually the follower, once the leader is through) learn to stop before
-the wall, and a stopped policy's actions narrow until no attempt reaches the gap; a wider
-policy keeps trying.
+Entropy: `algo.entropy_coeff` by default; `algo.entropy_coeff_stalled` while most recent
+training episodes time out; `algo.entropy_coeff_at_target`, when set, once every slot's
+curricula are done, stalled or not. The stall rule is ours, for the one failure behind every
+stalled run (README, "Training status"): the robots (usually the follower, once the leader is
+through) learn to stop before the wall, and a stopped policy's actions narrow until no
+attempt reaches the gap; a wider policy keeps trying. At the target gap it did the opposite
+(session 23, one seed's arrival with a control branch): the raised weight kept the robots
+stopped, and the same arrival without it went on to pass. Hence the target weight wins there.
 
 Learning rate (constant schedule; `kl_adaptive` sets its own): `algo.lr`, or
 `algo.lr_at_target` once every slot's curricula are done. At 0.85 m the per-batch KL is near
@@ -35,10 +37,10 @@ def stalled(algo: AlgoConfig, timeouts: Sequence[float]) -> bool:
 
 def entropy_coeff(algo: AlgoConfig, curricula_done: bool, timeouts: Sequence[float]) -> float:
     """The weight for this batch; `timeouts` are the batches' time-out shares (%), oldest first."""
+    if algo.entropy_coeff_at_target is not None and curricula_done:
+        return algo.entropy_coeff_at_target  # at the target it wins over the stall rule
     if algo.entropy_coeff_stalled is not None and stalled(algo, timeouts):
         return algo.entropy_coeff_stalled
-    if algo.entropy_coeff_at_target is not None and curricula_done:
-        return algo.entropy_coeff_at_target
     return algo.entropy_coeff
 
 

@@ -13,13 +13,17 @@ def test_the_weight_rises_only_after_enough_batches_mostly_timed_out():
     assert entropy_coeff(algo, False, [10.0] * 3) == 0.005
 
 
-def test_stalled_wins_over_the_target_weight_and_off_means_off():
+def test_the_target_weight_wins_over_the_stall_rule_and_off_means_off():
     algo = AlgoConfig(
         entropy_coeff=0.005, entropy_coeff_at_target=0.002, entropy_coeff_stalled=0.02
     )
     full = [100.0] * algo.stall_batches
-    assert entropy_coeff(algo, True, full) == 0.02
+    assert entropy_coeff(algo, False, full) == 0.02  # stalled before the target
+    assert entropy_coeff(algo, True, full) == 0.002  # stalled at the target
     assert entropy_coeff(algo, True, [0.0] * algo.stall_batches) == 0.002
+    # without a target weight the stall rule holds at the target too (session 21's runs)
+    no_target = AlgoConfig(entropy_coeff=0.005, entropy_coeff_stalled=0.02)
+    assert entropy_coeff(no_target, True, full) == 0.02
     off = AlgoConfig(entropy_coeff=0.005)
     assert entropy_coeff(off, False, full) == pytest.approx(0.005)
 
