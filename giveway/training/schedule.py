@@ -6,8 +6,9 @@ curricula are done, stalled or not. The stall rule is ours, for the one failure 
 stalled run (README, "Training status"): the robots (usually the follower, once the leader is
 through) learn to stop before the wall, and a stopped policy's actions narrow until no
 attempt reaches the gap; a wider policy keeps trying. At the target gap it did the opposite
-(session 23, one seed's arrival with a control branch): the raised weight kept the robots
-stopped, and the same arrival without it went on to pass. Hence the target weight wins there.
+(session 23, branched from one run's arrival at 0.85 m): with the weight the robots stayed
+stopped (timeouts 82-93 %, evaluation 0-3 %); without it the stop ended within 0.2 M env-steps
+and the evaluation rose to 50 %. Hence the target weight, when set, wins there.
 
 Learning rate (constant schedule; `kl_adaptive` sets its own): `algo.lr`, or
 `algo.lr_at_target` once every slot's curricula are done. At 0.85 m the per-batch KL is near
