@@ -3,12 +3,12 @@ total_frames: 5000000    # env-steps (the ablations' common budget)
 epochs: 2
 minibatch_size: 2048     # robot-steps a gradient step
 lr: 1.0e-4
-gamma: 0.99
+gamma: 0.995            # session 23, with the stall weight below (0.99 before)
 lmbda: 0.95
 clip_epsilon: 0.2
 entropy_coeff: 0.005
-entropy_coeff_at_target: null  # the entropy weight once every slot is at the target gap (null: entropy_coeff; 0.002 measured no gain)
-entropy_coeff_stalled: null    # ours: the entropy weight while the training episodes mostly time out (null: off)
+entropy_coeff_at_target: 0.005  # the entropy weight once every slot is at the target gap, stalled or not (null: entropy_coeff and the stall rule; 0.002 measured no gain)
+entropy_coeff_stalled: 0.02    # ours: the entropy weight while the training episodes mostly time out, before the target (null: off; session 23: 0.85 m at 23-27 min on 3 seeds)
 stall_timeout: 50.0            # % of the training episodes timed out, mean of the last stall_batches batches
 stall_batches: 5
 lr_at_target: null             # the learning rate once every slot is at the target gap (null: lr; constant schedule only)
