@@ -7,7 +7,7 @@ gamma: 0.995            # session 23, with the stall weight below (0.99 before)
 lmbda: 0.95
 clip_epsilon: 0.2
 entropy_coeff: 0.005
-entropy_coeff_at_target: 0.005  # the entropy weight once every slot is at the target gap, stalled or not (null: entropy_coeff and the stall rule; 0.002 measured no gain)
+entropy_coeff_at_target: ${.entropy_coeff}  # the weight once every slot is at the target gap, stalled or not: by default entropy_coeff's, set so the stall rule is off there (null: entropy_coeff and the stall rule; 0.002 measured no gain)
 entropy_coeff_stalled: 0.02    # ours: the entropy weight while the training episodes mostly time out, before the target (null: off; session 23: 0.85 m at 23-27 min on 3 seeds)
 stall_timeout: 50.0            # % of the training episodes timed out, mean of the last stall_batches batches
 stall_batches: 5
