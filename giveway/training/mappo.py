@@ -125,14 +125,15 @@ def update(learner: Learner, batch: Any, algo: AlgoConfig) -> dict[str, float]:
     learner.buffer.extend(batch.exclude("next").reshape(-1))
     n_mb = max(1, batch.numel() // learner.buffer.batch_size)
     sums = dict.fromkeys(LOSS_KEYS, 0.0)
-    steps, kl = 0, 0.0
+    steps, kl, grad_norm = 0, 0.0, 0.0
     for _ in range(algo.epochs):
         for _ in range(n_mb):
             out = learner.loss(learner.buffer.sample())
             total = out["loss_objective"] + out["loss_critic"] + out["loss_entropy"]
             learner.optimizer.zero_grad(set_to_none=True)
             total.backward()
-            torch.nn.utils.clip_grad_norm_(learner.loss.parameters(), algo.max_grad_norm)
+            norm = torch.nn.utils.clip_grad_norm_(learner.loss.parameters(), algo.max_grad_norm)
+            grad_norm += float(norm)  # before clipping: above max_grad_norm, the step was cut
             learner.optimizer.step()
             steps += 1
             for k in LOSS_KEYS:
@@ -146,6 +147,7 @@ def update(learner: Learner, batch: Any, algo: AlgoConfig) -> dict[str, float]:
             continue
         break
     out_metrics = {f"train/{k}": v / steps for k, v in sums.items()}
+    out_metrics["train/grad_norm"] = grad_norm / steps
     out_metrics["train/epochs_run"] = steps / n_mb
     out_metrics["train/lr"] = learner.optimizer.param_groups[0]["lr"]
     return out_metrics

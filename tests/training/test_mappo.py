@@ -62,6 +62,7 @@ def test_update_trains_on_a_batch_without_its_next_states():
     out = update(learner, batch, AlgoConfig(minibatch_size=64, epochs=1))
     assert "next" not in learner.buffer[:].keys()
     assert torch.isfinite(torch.tensor(out["train/loss_objective"]))
+    assert 0.0 < out["train/grad_norm"] < float("inf")
     after = list(learner.loss.parameters())
     assert any(not torch.equal(a, p) for a, p in zip(before, after, strict=True))
     with pytest.raises(ValueError, match="time as the last batch dim"):
@@ -83,3 +84,11 @@ def test_normalize_advantage_makes_the_objective_scale_free(normalize):
         a = learner.loss(sample)["loss_objective"]
         b = learner.loss(scaled)["loss_objective"]
     assert torch.allclose(a, b, atol=1e-6) == normalize
+
+
+def test_grad_norm_is_reported_before_clipping():
+    """The logged norm is what `clip_grad_norm_` found, so a norm above `algo.max_grad_norm`
+    shows that the steps were cut."""
+    learner, batch = _collected()
+    out = update(learner, batch, AlgoConfig(minibatch_size=64, epochs=1, max_grad_norm=1e-6))
+    assert out["train/grad_norm"] > 1e-3
