@@ -212,6 +212,10 @@ class AlgoConfig:
     value_norm: bool = False  # RunningValueNorm inside MAPPOLoss
     # standardise the advantages per robot over each minibatch (MAPPOLoss's default)
     normalize_advantage: bool = True
+    # decay a batch of an exponential moving average of the actor's weights, the policy the
+    # periodic evaluation, best.pt and the shipped file hold (`giveway/training/averaging.py`;
+    # None: off, the live actor)
+    actor_ema: float | None = None
     # each robot's optimiser reward is the robots' mean (a cooperative objective; the SPEC's
     # rewards are per robot, so this is a reported deviation, off by default)
     team_reward: bool = False
@@ -294,6 +298,8 @@ class EvalConfig:
     # also evaluate with the training's sensor-noise profile in every episode
     # (`eval_noisy/*`); the nominal evaluation stays what curves and best.pt use
     noisy: bool = False
+    # with algo.actor_ema: also evaluate the live actor (`eval_live/*`), to compare the two
+    live: bool = False
 
 
 @dataclass

@@ -22,6 +22,7 @@ target_kl: 0.05          # stop a batch's update once a minibatch's approximate 
 reward_scale: 0.001     # rewards x this for the optimiser; logged returns stay in SPEC units
 value_norm: false       # RunningValueNorm inside MAPPOLoss
 normalize_advantage: true  # standardise advantages per robot over each minibatch (MAPPOLoss's default)
+actor_ema: null         # decay a batch of a moving average of the actor's weights: what the evaluation, best.pt and ship use (null: off)
 team_reward: true       # optimiser reward = the robots' mean: the yielder shares the leader's arrival (a reported deviation; logs keep per-robot SPEC rewards)
 collector: single        # single | multi_sync
 workers: 2

@@ -61,6 +61,10 @@ def check(cfg: TrainConfig) -> None:
             "algo.lr_schedule=kl_adaptive needs 0 < algo.lr_min <= algo.lr <= algo.lr_max and "
             "algo.desired_kl > 0"
         )
+    if a.actor_ema is not None and not 0.0 < a.actor_ema < 1.0:
+        raise ValueError(f"algo.actor_ema={a.actor_ema}: a decay in (0, 1) a batch, or null (off)")
+    if cfg.eval.live and a.actor_ema is None:
+        raise ValueError("eval.live=true compares the live actor with algo.actor_ema's: set both")
     if a.collector not in ("single", "multi_sync"):
         raise ValueError(
             f"algo.collector: unknown collector {a.collector!r}; known: ['single', 'multi_sync']"

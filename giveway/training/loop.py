@@ -28,6 +28,7 @@ from giveway.config import TARGET_SUCCESS, TrainConfig, replace, structured
 from giveway.curricula import Curriculum, Hook, Slots, make_curriculum
 from giveway.env import make_slot_params
 from giveway.training import schedule
+from giveway.training.averaging import ActorAverage
 from giveway.training.checkpoint import load_checkpoint, save_checkpoint
 from giveway.training.checks import check
 from giveway.training.envs import EnvFactory, make_env, worker_seed
@@ -172,6 +173,8 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
     all_hooks: list[Hook] = [curriculum, *hooks]
     local_env = make_env(cfg, params[0], cfg.seed)
     learner = make_learner(cfg.model, cfg.algo, local_env)
+    ema = cfg.algo.actor_ema
+    average = ActorAverage(learner.actor, ema) if ema is not None else None
     counters = {
         "frames": 0,
         "batches": 0,
@@ -182,6 +185,8 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
     }
     if resume is not None:
         restore(cfg, resume, resume_from, learner, curriculum, hooks, local_env.base_env, counters)
+        if average is not None and resume.get("actor_ema") is not None:
+            average.load_state_dict(resume["actor_ema"])  # else it starts from the live actor
 
     kw = dict(
         frames_per_batch=cfg.algo.frames_per_batch * workers,
@@ -214,7 +219,9 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
             {
                 "loss": learner.loss.state_dict(),
                 "optimizer": learner.optimizer.state_dict(),
-                "actor": learner.actor.state_dict(),
+                # the policy evaluation and ship read: the average when there is one
+                "actor": (average.module if average else learner.actor).state_dict(),
+                "actor_ema": average.state_dict() if average else None,
                 "curriculum": curriculum.state_dict(),
                 "hooks": [hook.state_dict() for hook in hooks],
                 "counters": counters,
@@ -247,6 +254,8 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
                 counters["timeouts"] = recent[-cfg.algo.stall_batches :]
             metrics |= schedule.apply(learner, cfg.algo, curriculum.done, counters["timeouts"])
             metrics |= update(learner, batch, cfg.algo)
+            if average is not None:
+                average.update(learner.actor)
             if workers > 1:
                 collector.update_policy_weights_()
             t_end = time.perf_counter()
@@ -263,7 +272,10 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
                 "frames": counters["frames"],
             }
             if counters["batches"] % cfg.eval.every_batches == 0:
-                res = evaluate(learner.actor)
+                res = evaluate(average.module if average else learner.actor)
+                if cfg.eval.live:  # the live actor beside the average (checks: both set)
+                    live = evaluate(learner.actor)
+                    res |= {k.replace("eval", "eval_live", 1): v for k, v in live.items()}
                 metrics |= res
                 for hook in all_hooks:
                     hook.on_evaluation_end(res)

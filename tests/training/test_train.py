@@ -259,6 +259,8 @@ def test_executed_action_is_mixed_but_ppo_stores_the_policys(tmp_path):
         (["algo.lr_schedule=cosine"], "algo.lr_schedule: unknown schedule 'cosine'"),
         (["algo.lr_schedule=kl_adaptive", "algo.lr_min=1e-2"], "kl_adaptive needs"),
         (["eval.every_batches=0"], "eval.every_batches=0: must be >= 1"),
+        (["algo.actor_ema=1.0"], "algo.actor_ema=1.0: a decay in (0, 1)"),
+        (["eval.live=true"], "eval.live=true compares the live actor"),
         (["curriculum.gap.fine_step=0"], "curriculum.gap.coarse_step and .fine_step must be > 0"),
         (["env=road", "env.gap_offset=0.9"], "curriculum.gap visits 2.0 m, which does not fit"),
     ],
@@ -799,3 +801,44 @@ def test_a_one_map_run_resumes_with_a_map_history_and_not_back(tmp_path):
     back = cfg(tmp_path / "back", f"resume={three / 'checkpoint.pt'}", "algo.total_frames=768")
     with pytest.raises(CheckpointError, match="only 1 -> N"):
         train(back)
+
+
+def _live_actor(ckpt):
+    """The live actor's weights, as the loss (which shares them with the collector's actor)
+    holds them."""
+    prefix = "actor_network_params."
+    return {k[len(prefix) :]: v for k, v in ckpt["loss"].items() if k.startswith(prefix)}
+
+
+def test_the_actor_average_is_evaluated_saved_and_resumed(tmp_path):
+    """`algo.actor_ema`: the checkpoint's (and best.pt's) actor is the average, the loss keeps
+    training the live one, `eval.live` logs both, and a resume continues the average."""
+    plain = load_checkpoint(train(cfg(tmp_path / "plain")) / "checkpoint.pt")
+    live = _live_actor(plain)
+    assert plain["actor_ema"] is None
+    assert live.keys() == plain["actor"].keys()
+    assert all(torch.equal(plain["actor"][k], live[k]) for k in live)  # one set of weights
+
+    run_dir = train(cfg(tmp_path / "ema", "algo.actor_ema=0.5", "eval.live=true"))
+    assert len(scalars(run_dir, "eval/success")) == len(scalars(run_dir, "eval_live/success")) == 2
+    ckpt = load_checkpoint(run_dir / "checkpoint.pt")
+    assert int(ckpt["actor_ema"]["n_averaged"]) == 4  # one update a batch
+    mine = {k.removeprefix("module."): v for k, v in ckpt["actor_ema"].items() if k != "n_averaged"}
+    assert all(torch.equal(ckpt["actor"][k], mine[k]) for k in ckpt["actor"])
+    live = _live_actor(ckpt)
+    assert any(not torch.equal(ckpt["actor"][k], live[k]) for k in live)  # the average lags
+    best = load_checkpoint(run_dir / "best.pt")
+    assert best["actor_ema"] is not None
+    env = GiveWayEnv(num_envs=1, gap_width=0.85)
+    load_policy(run_dir / "checkpoint.pt", env)  # what evaluation and ship read
+    env.close()
+
+    more = train(
+        cfg(
+            tmp_path / "more",
+            "algo.actor_ema=0.5",
+            f"resume={run_dir / 'checkpoint.pt'}",
+            "algo.total_frames=384",
+        )
+    )
+    assert int(load_checkpoint(more / "checkpoint.pt")["actor_ema"]["n_averaged"]) == 6

@@ -1,0 +1,46 @@
+"""An exponential moving average of the actor's weights (`algo.actor_ema`): the policy the
+periodic evaluation measures and `best.pt` / the shipped file hold, while the collector keeps
+acting with the live actor.
+
+Why: at 0.85 m a robot has 3.5 cm to spare at each side, and the deterministic policy's
+success swings by up to 30 points between nearby batches (`results/probes/README.md`,
+session 7) although each update moves the policy little (KL ≈ 0.006 a batch). An average of
+the recent weights sits between those swings. It is torch's `AveragedModel` with its EMA
+rule, updated once a batch (after the update), so `1 / (1 - decay)` batches is its horizon.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import torch
+from torch.optim.swa_utils import AveragedModel, get_ema_multi_avg_fn
+
+
+class ActorAverage:
+    """The actor's weights averaged over batches, with the state a checkpoint keeps."""
+
+    def __init__(self, actor: torch.nn.Module, decay: float) -> None:
+        self.decay = decay
+        self.average = AveragedModel(
+            actor, multi_avg_fn=get_ema_multi_avg_fn(decay), use_buffers=True
+        )
+
+    @property
+    def module(self) -> torch.nn.Module:
+        """The averaged actor, shaped as the live one (what is evaluated and saved)."""
+        return self.average.module
+
+    @property
+    def batches(self) -> int:
+        """Updates averaged so far; the first copies the live weights."""
+        return int(self.average.n_averaged)
+
+    def update(self, actor: torch.nn.Module) -> None:
+        self.average.update_parameters(actor)
+
+    def state_dict(self) -> dict[str, Any]:
+        return self.average.state_dict()
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.average.load_state_dict(state)
