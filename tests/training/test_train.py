@@ -12,6 +12,7 @@ from hydra import compose, initialize_config_dir
 
 from giveway.env import GiveWayEnv
 from giveway.policies.learned import load_policy
+from giveway.training.averaging import live_actor
 from giveway.training.checkpoint import CheckpointError, load_checkpoint
 from giveway.training.loop import train
 
@@ -803,18 +804,11 @@ def test_a_one_map_run_resumes_with_a_map_history_and_not_back(tmp_path):
         train(back)
 
 
-def _live_actor(ckpt):
-    """The live actor's weights, as the loss (which shares them with the collector's actor)
-    holds them."""
-    prefix = "actor_network_params."
-    return {k[len(prefix) :]: v for k, v in ckpt["loss"].items() if k.startswith(prefix)}
-
-
 def test_the_actor_average_is_evaluated_saved_and_resumed(tmp_path):
     """`algo.actor_ema`: the checkpoint's (and best.pt's) actor is the average, the loss keeps
     training the live one, `eval.live` logs both, and a resume continues the average."""
     plain = load_checkpoint(train(cfg(tmp_path / "plain")) / "checkpoint.pt")
-    live = _live_actor(plain)
+    live = live_actor(plain)
     assert plain["actor_ema"] is None
     assert live.keys() == plain["actor"].keys()
     assert all(torch.equal(plain["actor"][k], live[k]) for k in live)  # one set of weights
@@ -825,7 +819,7 @@ def test_the_actor_average_is_evaluated_saved_and_resumed(tmp_path):
     assert int(ckpt["actor_ema"]["n_averaged"]) == 4  # one update a batch
     mine = {k.removeprefix("module."): v for k, v in ckpt["actor_ema"].items() if k != "n_averaged"}
     assert all(torch.equal(ckpt["actor"][k], mine[k]) for k in ckpt["actor"])
-    live = _live_actor(ckpt)
+    live = live_actor(ckpt)
     assert any(not torch.equal(ckpt["actor"][k], live[k]) for k in live)  # the average lags
     best = load_checkpoint(run_dir / "best.pt")
     assert best["actor_ema"] is not None
@@ -842,3 +836,33 @@ def test_the_actor_average_is_evaluated_saved_and_resumed(tmp_path):
         )
     )
     assert int(load_checkpoint(more / "checkpoint.pt")["actor_ema"]["n_averaged"]) == 6
+
+    # the live actor as a policy file of its own, to evaluate the two on the same trials
+    r = subprocess.run(
+        [
+            sys.executable,
+            "experiments/live_actor.py",
+            str(run_dir / "best.pt"),
+            str(tmp_path / "l.pt"),
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode == 0, r.stderr[-2000:]
+    copy = load_checkpoint(tmp_path / "l.pt")
+    assert all(torch.equal(copy["actor"][k], v) for k, v in live_actor(best).items())
+    again = subprocess.run(
+        [
+            sys.executable,
+            "experiments/live_actor.py",
+            str(tmp_path / "l.pt"),
+            str(tmp_path / "m.pt"),
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert again.returncode == 2 and "has no actor average" in again.stderr
