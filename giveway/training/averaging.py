@@ -21,33 +21,11 @@ from torch.optim.swa_utils import AveragedModel, get_ema_multi_avg_fn
 from giveway.training.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 
 
-class ActorAverage:
-    """The actor's weights averaged over batches, with the state a checkpoint keeps."""
-
-    def __init__(self, actor: torch.nn.Module, decay: float) -> None:
-        self.decay = decay
-        self.average = AveragedModel(
-            actor, multi_avg_fn=get_ema_multi_avg_fn(decay), use_buffers=True
-        )
-
-    @property
-    def module(self) -> torch.nn.Module:
-        """The averaged actor, shaped as the live one (what is evaluated and saved)."""
-        return self.average.module
-
-    @property
-    def batches(self) -> int:
-        """Updates averaged so far; the first copies the live weights."""
-        return int(self.average.n_averaged)
-
-    def update(self, actor: torch.nn.Module) -> None:
-        self.average.update_parameters(actor)
-
-    def state_dict(self) -> dict[str, Any]:
-        return self.average.state_dict()
-
-    def load_state_dict(self, state: dict[str, Any]) -> None:
-        self.average.load_state_dict(state)
+def make_average(actor: torch.nn.Module, decay: float) -> AveragedModel:
+    """A copy of `actor` that `update_parameters(actor)` moves towards it by `1 - decay`
+    (the first call copies it); `.module` is the averaged actor, `state_dict()` what a
+    checkpoint keeps (with `n_averaged`)."""
+    return AveragedModel(actor, multi_avg_fn=get_ema_multi_avg_fn(decay), use_buffers=True)
 
 
 LIVE_PREFIX = "actor_network_params."  # how MAPPOLoss's state dict names the live actor

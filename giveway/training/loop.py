@@ -28,7 +28,7 @@ from giveway.config import TARGET_SUCCESS, TrainConfig, replace, structured
 from giveway.curricula import Curriculum, Hook, Slots, make_curriculum
 from giveway.env import make_slot_params
 from giveway.training import schedule
-from giveway.training.averaging import ActorAverage
+from giveway.training.averaging import make_average
 from giveway.training.checkpoint import load_checkpoint, save_checkpoint
 from giveway.training.checks import check
 from giveway.training.envs import EnvFactory, make_env, worker_seed
@@ -174,7 +174,8 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
     local_env = make_env(cfg, params[0], cfg.seed)
     learner = make_learner(cfg.model, cfg.algo, local_env)
     ema = cfg.algo.actor_ema
-    average = ActorAverage(learner.actor, ema) if ema is not None else None
+    average = make_average(learner.actor, ema) if ema is not None else None
+    policy = learner.actor if average is None else average.module  # evaluated and saved
     counters = {
         "frames": 0,
         "batches": 0,
@@ -219,9 +220,8 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
             {
                 "loss": learner.loss.state_dict(),
                 "optimizer": learner.optimizer.state_dict(),
-                # the policy evaluation and ship read: the average when there is one
-                "actor": (average.module if average else learner.actor).state_dict(),
-                "actor_ema": average.state_dict() if average else None,
+                "actor": policy.state_dict(),  # what evaluation and ship read
+                "actor_ema": average.state_dict() if average is not None else None,
                 "curriculum": curriculum.state_dict(),
                 "hooks": [hook.state_dict() for hook in hooks],
                 "counters": counters,
@@ -255,7 +255,7 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
             metrics |= schedule.apply(learner, cfg.algo, curriculum.done, counters["timeouts"])
             metrics |= update(learner, batch, cfg.algo)
             if average is not None:
-                average.update(learner.actor)
+                average.update_parameters(learner.actor)
             if workers > 1:
                 collector.update_policy_weights_()
             t_end = time.perf_counter()
@@ -272,7 +272,7 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
                 "frames": counters["frames"],
             }
             if counters["batches"] % cfg.eval.every_batches == 0:
-                res = evaluate(average.module if average else learner.actor)
+                res = evaluate(policy)
                 if cfg.eval.live:  # the live actor beside the average (checks: both set)
                     live = evaluate(learner.actor)
                     res |= {k.replace("eval", "eval_live", 1): v for k, v in live.items()}
