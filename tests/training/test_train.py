@@ -838,31 +838,13 @@ def test_the_actor_average_is_evaluated_saved_and_resumed(tmp_path):
     assert int(load_checkpoint(more / "checkpoint.pt")["actor_ema"]["n_averaged"]) == 6
 
     # the live actor as a policy file of its own, to evaluate the two on the same trials
-    r = subprocess.run(
-        [
-            sys.executable,
-            "experiments/live_actor.py",
-            str(run_dir / "best.pt"),
-            str(tmp_path / "l.pt"),
-        ],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    def live_actor_cli(src, dst):
+        cmd = [sys.executable, "experiments/live_actor.py", str(src), str(dst)]
+        return subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=120)
+
+    r = live_actor_cli(run_dir / "best.pt", tmp_path / "l.pt")
     assert r.returncode == 0, r.stderr[-2000:]
     copy = load_checkpoint(tmp_path / "l.pt")
     assert all(torch.equal(copy["actor"][k], v) for k, v in live_actor(best).items())
-    again = subprocess.run(
-        [
-            sys.executable,
-            "experiments/live_actor.py",
-            str(tmp_path / "l.pt"),
-            str(tmp_path / "m.pt"),
-        ],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    again = live_actor_cli(tmp_path / "l.pt", tmp_path / "m.pt")
     assert again.returncode == 2 and "has no actor average" in again.stderr
