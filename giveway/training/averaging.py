@@ -28,8 +28,8 @@ def make_average(actor: torch.nn.Module, decay: float) -> AveragedModel:
 
 
 def average_state(average: AveragedModel) -> dict[str, torch.Tensor]:
-    """What a checkpoint keeps of the average beside its `actor` entry (the average's weights):
-    the count of updates, so the weights have one entry to be read from and edited in."""
+    """What a checkpoint keeps of the average beside its `actor` entry (the average's weights
+    already): the count of updates, so the weights are not stored twice."""
     return {"n_averaged": average.n_averaged.clone()}
 
 

@@ -817,7 +817,7 @@ def test_the_actor_average_is_evaluated_saved_and_resumed(tmp_path):
     assert len(scalars(run_dir, "eval/success")) == len(scalars(run_dir, "eval_live/success")) == 2
     ckpt = load_checkpoint(run_dir / "checkpoint.pt")
     assert int(ckpt["actor_ema"]["n_averaged"]) == 4  # one update a batch
-    assert ckpt["actor_ema"].keys() == {"n_averaged"}  # its weights are `actor`
+    assert ckpt["actor_ema"].keys() == {"n_averaged"}  # its weights are `actor`, kept once
     live = live_actor(ckpt)
     assert any(not torch.equal(ckpt["actor"][k], live[k]) for k in live)  # the average lags
     best = load_checkpoint(run_dir / "best.pt")
