@@ -23,21 +23,9 @@ from giveway.training.checkpoint import CheckpointError, load_checkpoint, save_c
 
 def make_average(actor: torch.nn.Module, decay: float) -> AveragedModel:
     """A copy of `actor` that `update_parameters(actor)` moves towards it by `1 - decay`
-    (the first call copies it); `.module` is the averaged actor (a checkpoint's `actor`)."""
+    (the first call copies it); `.module` is the averaged actor, `state_dict()` what a
+    checkpoint keeps (with `n_averaged`)."""
     return AveragedModel(actor, multi_avg_fn=get_ema_multi_avg_fn(decay), use_buffers=True)
-
-
-def average_state(average: AveragedModel) -> dict[str, torch.Tensor]:
-    """What a checkpoint keeps of the average beside its `actor` entry (the average's weights
-    already): the count of updates, so the weights are not stored twice."""
-    return {"n_averaged": average.n_averaged.clone()}
-
-
-def restore_average(average: AveragedModel, state: dict[str, Any]) -> None:
-    """Resume `average` from a training checkpoint: its weights from `actor`, its count from
-    `actor_ema` (older checkpoints also hold the weights there, as `module.*`; they are equal)."""
-    average.module.load_state_dict(state["actor"])
-    average.n_averaged.copy_(state["actor_ema"]["n_averaged"])
 
 
 LIVE_PREFIX = "actor_network_params."  # how MAPPOLoss's state dict names the live actor

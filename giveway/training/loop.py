@@ -28,7 +28,7 @@ from giveway.config import TARGET_SUCCESS, TrainConfig, replace, structured
 from giveway.curricula import Curriculum, Hook, Slots, make_curriculum
 from giveway.env import make_slot_params
 from giveway.training import schedule
-from giveway.training.averaging import average_state, make_average, restore_average
+from giveway.training.averaging import make_average
 from giveway.training.checkpoint import load_checkpoint, save_checkpoint
 from giveway.training.checks import check
 from giveway.training.envs import EnvFactory, make_env, worker_seed
@@ -187,7 +187,7 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
     if resume is not None:
         restore(cfg, resume, resume_from, learner, curriculum, hooks, local_env.base_env, counters)
         if average is not None and resume.get("actor_ema") is not None:
-            restore_average(average, resume)  # else it starts from the live actor
+            average.load_state_dict(resume["actor_ema"])  # else it starts from the live actor
 
     kw = dict(
         frames_per_batch=cfg.algo.frames_per_batch * workers,
@@ -221,7 +221,7 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
                 "loss": learner.loss.state_dict(),
                 "optimizer": learner.optimizer.state_dict(),
                 "actor": policy.state_dict(),  # what evaluation and ship read
-                "actor_ema": average_state(average) if average is not None else None,
+                "actor_ema": average.state_dict() if average is not None else None,
                 "curriculum": curriculum.state_dict(),
                 "hooks": [hook.state_dict() for hook in hooks],
                 "counters": counters,

@@ -817,7 +817,8 @@ def test_the_actor_average_is_evaluated_saved_and_resumed(tmp_path):
     assert len(scalars(run_dir, "eval/success")) == len(scalars(run_dir, "eval_live/success")) == 2
     ckpt = load_checkpoint(run_dir / "checkpoint.pt")
     assert int(ckpt["actor_ema"]["n_averaged"]) == 4  # one update a batch
-    assert ckpt["actor_ema"].keys() == {"n_averaged"}  # its weights are `actor`, kept once
+    mine = {k.removeprefix("module."): v for k, v in ckpt["actor_ema"].items() if k != "n_averaged"}
+    assert all(torch.equal(ckpt["actor"][k], mine[k]) for k in ckpt["actor"])
     live = live_actor(ckpt)
     assert any(not torch.equal(ckpt["actor"][k], live[k]) for k in live)  # the average lags
     best = load_checkpoint(run_dir / "best.pt")
