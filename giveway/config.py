@@ -148,6 +148,9 @@ class MapFusionConfig:
     enabled: bool = False
     alpha: float = 0.2  # weight of the newest map in the running average
     threshold: float = 0.5  # the averaged cell is occupied from here on
+    # hand the networks the average itself (float in [0, 1]), not it thresholded: a wall's
+    # edge between cell centres then reads as a fraction (sub-cell position); `threshold` unused
+    soft: bool = False
     # sensor latency compensated by odometry, in control steps; null: the env's
     # env.noise.latency_steps (a robot knows its sensor's delay)
     latency_steps: int | None = None

@@ -13,3 +13,4 @@ map_fusion:               # the robot's own filter: maps aligned by odometry and
   alpha: 0.2              # weight of the newest map
   threshold: 0.5
   latency_steps: null     # compensated sensor delay; null: env.noise.latency_steps
+  soft: false             # true: the networks see the average (float), not it thresholded

@@ -9,7 +9,9 @@ velocity give the motion over the last step, the running map is moved by it (bil
 resampling), and the newest map, first moved forward over the sensor's known latency, is
 averaged in with weight `alpha`. The policy sees the average thresholded back to {0, 1}, so
 the networks and their input stay as they are (a policy trained without the filter runs
-with it).
+with it); with `soft` it sees the average itself (float32), where a wall's edge between two
+cell centres reads as a fraction: the sub-cell position the jittered maps carry between
+them, which the threshold throws away.
 
 `MapFusion` holds the per-robot state; `MapFusionTransform` runs it on a training env
 (before `CatFrames`, so a map history stacks fused maps); `FusedPolicy` runs it inside a
@@ -22,6 +24,7 @@ import torch
 import torch.nn.functional as F
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase
+from torchrl.data import Bounded, Composite
 from torchrl.envs import Transform
 from torchrl.envs.transforms.utils import _get_reset
 
@@ -57,6 +60,7 @@ class MapFusion:
         map_size: int = 80,
         resolution: float = 0.1,
         per_slot: bool = False,
+        soft: bool = False,
     ) -> None:
         if latency_steps < 0:
             raise ValueError(f"latency_steps must be >= 0, got {latency_steps}")
@@ -64,6 +68,7 @@ class MapFusion:
         self.size, self.res = map_size, resolution
         self.fused: torch.Tensor | None = None  # [E, R, M, M] float
         self.per_slot = per_slot  # each slot's latency from the env, at most latency_steps
+        self.soft = soft  # output the average (float32), not it thresholded
         self.motions: list[torch.Tensor] = []  # the last steps' motions [E, R, 3], newest last
 
     def _motion(self, state: torch.Tensor) -> torch.Tensor:
@@ -94,6 +99,8 @@ class MapFusion:
 
     def _output(self, dtype: torch.dtype) -> torch.Tensor:
         assert self.fused is not None
+        if self.soft:
+            return self.fused.clamp(0.0, 1.0)
         return (self.fused >= self.threshold).to(dtype)
 
     def restart(self, occupancy: torch.Tensor, fresh: torch.Tensor) -> torch.Tensor:
@@ -155,7 +162,14 @@ def make_fusion(cfg: MapFusionConfig, dt: float, env_latency_steps: int) -> MapF
     `env_latency_steps`."""
     check_fusion(cfg)
     latency = env_latency_steps if cfg.latency_steps is None else cfg.latency_steps
-    return MapFusion(cfg.alpha, latency, cfg.threshold, dt, per_slot=cfg.latency_steps is None)
+    return MapFusion(
+        cfg.alpha,
+        latency,
+        cfg.threshold,
+        dt,
+        per_slot=cfg.latency_steps is None,
+        soft=cfg.soft,
+    )
 
 
 def _late(fusion: MapFusion, td: TensorDictBase) -> torch.Tensor | None:
@@ -198,6 +212,16 @@ class MapFusionTransform(Transform):
         occ = tensordict_reset.get(OCCUPANCY)
         tensordict_reset.set(OCCUPANCY, self.fusion.restart(occ, fresh.reshape(-1)))
         return tensordict_reset
+
+    def transform_observation_spec(self, observation_spec: Composite) -> Composite:
+        """Soft maps are float32 in [0, 1]: the spec says so, or the collector's buffers
+        (built from it) would cast the averages back to uint8 zeros."""
+        if self.fusion.soft:
+            old = observation_spec[OCCUPANCY]
+            observation_spec[OCCUPANCY] = Bounded(
+                0.0, 1.0, old.shape, dtype=torch.float32, device=old.device
+            )
+        return observation_spec
 
 
 class FusedPolicy(TensorDictModuleBase):

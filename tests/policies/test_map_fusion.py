@@ -210,3 +210,35 @@ def test_a_slot_k_steps_late_moves_by_its_last_k_motions():
         out = mixed.step(occ, st, late)
         for k, f in enumerate(own):
             assert torch.equal(out[k], f.step(occ, st)[k])
+
+
+def test_soft_maps_read_a_half_cell_move_as_a_half_occupied_row():
+    """`soft`: the average itself, so a wall edge between cell centres reads as a fraction
+    (a thresholded map can only say which centre it passed); thresholding it gives back
+    what the hard filter gives."""
+    occ = _block(slice(10, 15), slice(30, 50))
+    soft, hard = MapFusion(1.0, 1, 0.5, DT, soft=True), MapFusion(1.0, 1, 0.5, DT)
+    for f in (soft, hard):
+        f.restart(occ, torch.ones(1, dtype=torch.bool))
+    out = soft.step(occ, _state(v=0.5, w=0.0))  # 0.05 m: half a cell nearer
+    assert out.dtype == torch.float32
+    col = out[0, 0, :, 40]
+    assert torch.allclose(col[10], torch.tensor(0.5)) and torch.allclose(col[15], torch.tensor(0.5))
+    assert torch.equal(col[11:15], torch.ones(4)) and col[:10].sum() == 0
+    assert torch.equal((out >= 0.5).to(torch.uint8), hard.step(occ, _state(v=0.5, w=0.0)))
+
+
+def test_the_soft_transform_declares_float_maps():
+    """The collector's buffers follow the spec: soft maps must be declared float32 in
+    [0, 1], or the averages would be stored as uint8 zeros."""
+    from torchrl.envs.utils import check_env_specs
+
+    noise = NoiseConfig(name="jitter", dropout=0.0, pose_std=[0.03, 0.02])
+    env = GiveWayEnv(num_envs=2, num_robots=2, seed=5, noise=noise)
+    fused = TransformedEnv(env, MapFusionTransform(make_fusion(MapFusionConfig(soft=True), DT, 0)))
+    spec = fused.observation_spec[OCCUPANCY]
+    assert spec.dtype == torch.float32
+    check_env_specs(fused, seed=0)
+    maps = fused.rollout(10)[("next", *OCCUPANCY)]
+    assert ((maps > 0) & (maps < 1)).any()  # the jittered edges average to fractions
+    fused.close()
