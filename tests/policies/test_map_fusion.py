@@ -7,6 +7,7 @@ import pytest
 import torch
 from tensordict.nn import TensorDictModule
 from torchrl.envs import TransformedEnv
+from torchrl.envs.utils import check_env_specs
 
 from giveway.config import MapFusionConfig, NoiseConfig
 from giveway.env import GiveWayEnv
@@ -231,8 +232,6 @@ def test_soft_maps_read_a_half_cell_move_as_a_half_occupied_row():
 def test_the_soft_transform_declares_float_maps():
     """The collector's buffers follow the spec: soft maps must be declared float32 in
     [0, 1], or the averages would be stored as uint8 zeros."""
-    from torchrl.envs.utils import check_env_specs
-
     noise = NoiseConfig(name="jitter", dropout=0.0, pose_std=[0.03, 0.02])
     env = GiveWayEnv(num_envs=2, num_robots=2, seed=5, noise=noise)
     fused = TransformedEnv(env, MapFusionTransform(make_fusion(MapFusionConfig(soft=True), DT, 0)))
