@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hydra import compose, initialize_config_dir
 
 from giveway.config import EnvConfig, EvaluationConfig, NoiseConfig, PolicyConfig
 from giveway.evaluation.harness import evaluate, quotas, run_trials
@@ -227,10 +228,13 @@ def test_benchmark_writes_both_tables_and_the_summary(tmp_path):
     )
     md = (tmp_path / "tables.md").read_text()
     assert "Table I" in md and "Table II" in md and "*paper: rr*" in md
-    # merge: a second run of one method replaces its rows and keeps the others
-    p = _cli("methods=[rr]", "trials=3", "num_envs=3", "noisy=false", "merge=true", *small,
-             script=bench)  # fmt: skip
-    assert p.returncode == 0, p.stderr
+    # merge: a second run of one method replaces its rows and keeps the others (in-process,
+    # the script's own `run`: a second subprocess cost CI ~10 s)
+    from experiments.benchmark import run
+
+    with initialize_config_dir(config_dir=os.path.join(ROOT, "conf"), version_base="1.3"):
+        run(compose("benchmark", ["methods=[rr]", "trials=3", "num_envs=3", "noisy=false",
+                                  "merge=true", *small]))  # fmt: skip
     res = json.loads((tmp_path / "table1.json").read_text())
     assert [(r["method"], r["rows"][0]["trials"]) for r in res] == [("gap_follow", 2), ("rr", 3)]
     assert "Rows: gap_follow." in (tmp_path / "tables.md").read_text()
@@ -253,10 +257,16 @@ def test_robustness_matrix_over_variations_with_merge(tmp_path):
     md = out.with_suffix(".md").read_text()
     assert "| road | `layout=road` |" in md and "rr @ 1.5 m" in md
     assert out.with_suffix(".png").stat().st_size > 10_000
+    # the rest in-process (a subprocess each cost CI ~10 s): the same `run` the script calls
+    from experiments.robustness import run
+
+    def robustness(*overrides):
+        with initialize_config_dir(config_dir=os.path.join(ROOT, "conf"), version_base="1.3"):
+            run(compose("robustness", overrides=list(overrides)))
+
     # merge: re-measure one method, keep the other's rows (order: variation, then method)
     one = [*small[:-2], "only=[road]"]  # one variation re-measured: the others keep their place
-    p = _cli("methods=[gap_follow]", "trials=3", "num_envs=3", "merge=true", *one, script=script)
-    assert p.returncode == 0, p.stderr
+    robustness("methods=[gap_follow]", "trials=3", "num_envs=3", "merge=true", *one)
     res = json.loads(out.with_suffix(".json").read_text())
     assert [(r["variation"], r["method"], r["rows"][0]["trials"]) for r in res[:4]] == [
         ("nominal", "gap_follow", 2),  # merged rows: the registry's method order
@@ -265,8 +275,7 @@ def test_robustness_matrix_over_variations_with_merge(tmp_path):
         ("road", "rr", 2),
     ]
     assert [r["variation"] for r in res[4:]] == ["offset", "offset"]  # no longer configured
-    p = _cli("methods=[gap_follow]", "trials=3", "num_envs=3", "merge=true", *small, script=script)
-    assert p.returncode == 0, p.stderr
+    robustness("methods=[gap_follow]", "trials=3", "num_envs=3", "merge=true", *small)
     res = json.loads(out.with_suffix(".json").read_text())
     assert [(r["method"], r["rows"][0]["trials"]) for r in res[:2]] == [
         ("gap_follow", 3),
@@ -274,8 +283,9 @@ def test_robustness_matrix_over_variations_with_merge(tmp_path):
     ]
     # a misspelt field in a variation is named before anything runs
     bad = ["only=[bad]", "+variations.bad={gap_widht:1.0}"]
-    p = _cli("methods=[rr]", *small[:-2], *bad, script=script)
-    assert p.returncode == 2 and "variations.bad" in p.stderr and "gap_widht" in p.stderr
+    with pytest.raises(ValueError, match="variations.bad") as err:
+        robustness("methods=[rr]", *small[:-2], *bad)
+    assert "gap_widht" in str(err.value).splitlines()[0]  # the line the CLI prints
 
 
 def test_one_robot_results_are_written(tmp_path):

@@ -266,7 +266,21 @@ def test_executed_action_is_mixed_but_ppo_stores_the_policys(tmp_path):
         (["env=road", "env.gap_offset=0.9"], "curriculum.gap visits 2.0 m, which does not fit"),
     ],
 )
-def test_bad_configs_fail_with_one_clear_line(tmp_path, overrides, message):
+def test_bad_configs_are_refused_with_a_clear_first_line(tmp_path, overrides, message):
+    # in-process (a subprocess each took 12 s of CI): the errors the CLI turns into one line
+    with pytest.raises((ValueError, KeyError, FileNotFoundError)) as err:
+        train(cfg(tmp_path, *overrides))
+    assert message in str(err.value).splitlines()[0]
+
+
+@pytest.mark.parametrize(
+    "overrides, message",
+    [
+        (["algo.frames_per_batch=66"], "not a multiple of env.num_envs=4"),
+        (["resume=/nonexistent/checkpoint.pt"], "checkpoint /nonexistent/checkpoint.pt not found"),
+    ],
+)
+def test_the_cli_prints_a_bad_config_as_one_error_line(tmp_path, overrides, message):
     r = subprocess.run(
         [sys.executable, "experiments/train.py", *TINY, f"run_dir={tmp_path}", *overrides],
         cwd=ROOT,
