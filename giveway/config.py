@@ -202,6 +202,9 @@ class AlgoConfig:
     # the learning rate once every slot's curricula are done (constant schedule only; None:
     # `lr` throughout; `giveway/training/schedule.py`)
     lr_at_target: float | None = None
+    # env-steps after the curricula were first done before `lr_at_target` applies (0: at
+    # once): the rise at the target gap at `lr`, then the finer rate on its plateau
+    lr_at_target_after: int = 0
     critic_coeff: float = 1.0
     max_grad_norm: float = 1.0
     target_kl: float | None = 0.05  # stop a batch's update once a minibatch's KL exceeds it

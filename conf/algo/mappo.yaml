@@ -12,6 +12,7 @@ entropy_coeff_stalled: 0.02    # ours: the entropy weight while the training epi
 stall_timeout: 50.0            # % of the training episodes timed out, mean of the last stall_batches batches
 stall_batches: 5
 lr_at_target: null             # the learning rate once every slot is at the target gap (null: lr; constant schedule only)
+lr_at_target_after: 0          # env-steps at the target gap before lr_at_target applies (0: at once)
 critic_coeff: 1.0
 max_grad_norm: 1.0
 lr_schedule: constant    # constant | kl_adaptive (lr follows the minibatch KL towards desired_kl)

@@ -183,6 +183,9 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
         "target_frames": None,
         "best_eval": None,  # the best periodic evaluation success so far (best.pt)
         "timeouts": [],  # the last batches' training time-out shares (algo.entropy_coeff_stalled)
+        # env-steps when the curricula were first done (algo.lr_at_target_after); a checkpoint
+        # from before this counter starts it at its resume
+        "done_frames": None,
     }
     if resume is not None:
         restore(cfg, resume, resume_from, learner, curriculum, hooks, local_env.base_env, counters)
@@ -252,7 +255,13 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
             if "train/timeout" in metrics:  # a batch in which episodes ended
                 recent = [*counters["timeouts"], metrics["train/timeout"]]
                 counters["timeouts"] = recent[-cfg.algo.stall_batches :]
-            metrics |= schedule.apply(learner, cfg.algo, curriculum.done, counters["timeouts"])
+            if curriculum.done and counters["done_frames"] is None:
+                counters["done_frames"] = counters["frames"]
+            done_at = counters["done_frames"]
+            at_target = 0 if done_at is None else counters["frames"] - done_at
+            metrics |= schedule.apply(
+                learner, cfg.algo, curriculum.done, counters["timeouts"], at_target
+            )
             metrics |= update(learner, batch, cfg.algo)
             if average is not None:
                 average.update_parameters(learner.actor)

@@ -11,10 +11,12 @@ stopped (timeouts 82-93 %, evaluation 0-3 %); without it the stop ended within 0
 and the evaluation rose to 50 %. Hence the target weight, when set, wins there.
 
 Learning rate (constant schedule; `kl_adaptive` sets its own): `algo.lr`, or
-`algo.lr_at_target` once every slot's curricula are done. At 0.85 m the per-batch KL is near
-0.006, far below the `algo.target_kl` stop, so the rate there was worth its own knob; measured
-from a run's arrival at 0.85 m (session 22), 3e-4 made the robots stop and 5e-5 left the
-contacts where they were, so it is off by default.
+`algo.lr_at_target` once every slot's curricula are done, or `algo.lr_at_target_after`
+env-steps later. At 0.85 m the per-batch KL is near 0.006, far below the `algo.target_kl`
+stop, so the rate there was worth its own knob; measured from a run's arrival at 0.85 m
+(session 22), 3e-4 made the robots stop and 5e-5 left the contacts where they were, so it is
+off by default. On a plateau after the rise, 3e-5 (with `algo.actor_ema=0.99`) lifted a
+run from 64 to 86 % at 0.85 m in 0.43 M env-steps (session 27): hence the delay.
 
 `apply` sets both on the learner before each update, the one place that does.
 """
@@ -45,20 +47,26 @@ def entropy_coeff(algo: AlgoConfig, curricula_done: bool, timeouts: Sequence[flo
     return algo.entropy_coeff
 
 
-def learning_rate(algo: AlgoConfig, curricula_done: bool) -> float:
-    """The constant schedule's rate for this batch (`algo.lr_schedule=constant` only)."""
-    if algo.lr_at_target is not None and curricula_done:
+def learning_rate(algo: AlgoConfig, curricula_done: bool, frames_at_target: int = 0) -> float:
+    """The constant schedule's rate for this batch (`algo.lr_schedule=constant` only);
+    `frames_at_target`: env-steps since the curricula were first done."""
+    late = frames_at_target >= algo.lr_at_target_after
+    if algo.lr_at_target is not None and curricula_done and late:
         return algo.lr_at_target
     return algo.lr
 
 
 def apply(
-    learner: Learner, algo: AlgoConfig, curricula_done: bool, timeouts: Sequence[float]
+    learner: Learner,
+    algo: AlgoConfig,
+    curricula_done: bool,
+    timeouts: Sequence[float],
+    frames_at_target: int = 0,
 ) -> dict[str, float]:
     """Set this batch's entropy weight and (constant schedule) learning rate; their metrics."""
     coeff = entropy_coeff(algo, curricula_done, timeouts)
     learner.loss.entropy_coeff.fill_(coeff)
     if algo.lr_schedule == "constant":
         for group in learner.optimizer.param_groups:
-            group["lr"] = learning_rate(algo, curricula_done)
+            group["lr"] = learning_rate(algo, curricula_done, frames_at_target)
     return {"train/entropy_coeff": coeff}

@@ -33,3 +33,7 @@ def test_the_learning_rate_changes_only_at_the_target_and_only_when_set():
     assert learning_rate(algo, False) == 1e-4
     assert learning_rate(algo, True) == 3e-4
     assert learning_rate(AlgoConfig(lr=1e-4), True) == 1e-4
+    wait = AlgoConfig(lr=1e-4, lr_at_target=3e-5, lr_at_target_after=1000)
+    assert learning_rate(wait, True, 999) == 1e-4  # still the rise at the target gap
+    assert learning_rate(wait, True, 1000) == 3e-5
+    assert learning_rate(wait, False, 5000) == 1e-4  # not at the target: never

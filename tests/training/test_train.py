@@ -171,6 +171,20 @@ def test_entropy_weight_and_lr_switch_once_every_slot_is_at_the_target(tmp_path)
         train(cfg(tmp_path / "bad2", "algo.lr_at_target=3e-4", "algo.lr_schedule=kl_adaptive"))
 
 
+def test_the_target_rate_can_wait_env_steps_after_the_arrival_and_resumes_waiting(tmp_path):
+    # end_to_end is done from its first batch (0 env-steps): the rate switches once 128 have
+    # passed, i.e. for the third batch; a resume keeps the arrival, not its own start
+    late = ["curriculum=end_to_end", "algo.lr=1e-4", "algo.lr_at_target=3e-4"]
+    late.append("algo.lr_at_target_after=128")
+    train(cfg(tmp_path, *late, "algo.total_frames=128"))
+    assert load_checkpoint(tmp_path / "checkpoint.pt")["counters"]["done_frames"] == 0
+    train(cfg(tmp_path, *late, "resume=auto"))
+    lrs = [v for _, v in scalars(tmp_path, "train/lr")]
+    assert lrs == pytest.approx([1e-4, 1e-4, 3e-4, 3e-4])
+    with pytest.raises(ValueError, match="lr_at_target_after"):
+        train(cfg(tmp_path / "bad", "algo.lr_at_target_after=-1"))
+
+
 def test_entropy_weight_rises_while_the_training_episodes_time_out(tmp_path):
     # 1 s episodes: every slot times out inside each 16-step batch
     stall = ["env.episode_seconds=1.0", "algo.entropy_coeff_stalled=0.05"]
