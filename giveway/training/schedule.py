@@ -15,8 +15,10 @@ Learning rate (constant schedule; `kl_adaptive` sets its own): `algo.lr`, or
 env-steps later. At 0.85 m the per-batch KL is near 0.006, far below the `algo.target_kl`
 stop, so the rate there was worth its own knob; measured from a run's arrival at 0.85 m
 (session 22), 3e-4 made the robots stop and 5e-5 left the contacts where they were, so it is
-off by default. On a plateau after the rise, 3e-5 (with `algo.actor_ema=0.99`) lifted a
-run from 64 to 86 % at 0.85 m in 0.43 M env-steps (session 27): hence the delay.
+off by default. On a plateau after the rise, 3e-5 (with `algo.actor_ema=0.99`) lifted one
+run from 64 to 86 % at 0.85 m in 0.43 M env-steps (session 27), hence the delay; switched
+0.8 M env-steps after another seed's arrival it brought no earlier target (session 27), so
+the delay is off by default too.
 
 `apply` sets both on the learner before each update, the one place that does.
 """
