@@ -1,6 +1,8 @@
 """The one evaluation: same seed same table, the same draws for every method, trial counts,
 learned checkpoints, bad input."""
 
+import functools
+import importlib
 import json
 import os
 import subprocess
@@ -172,6 +174,14 @@ def _cli(*args, script="experiments/evaluate.py"):
     )
 
 
+def _in_process(script, *overrides):
+    """`experiments/<script>.py`'s own `run` on its composed config, without the subprocess
+    (one costs CI ~10 s); for steps after a test's first run through the CLI."""
+    run = importlib.import_module(f"experiments.{script}").run
+    with initialize_config_dir(config_dir=os.path.join(ROOT, "conf"), version_base="1.3"):
+        run(compose(script, overrides=list(overrides)))
+
+
 def test_cli_writes_the_json_schema_and_prints_table1(tmp_path):
     out = tmp_path / "rr.json"
     p = _cli(
@@ -228,13 +238,9 @@ def test_benchmark_writes_both_tables_and_the_summary(tmp_path):
     )
     md = (tmp_path / "tables.md").read_text()
     assert "Table I" in md and "Table II" in md and "*paper: rr*" in md
-    # merge: a second run of one method replaces its rows and keeps the others (in-process,
-    # the script's own `run`: a second subprocess cost CI ~10 s)
-    from experiments.benchmark import run
-
-    with initialize_config_dir(config_dir=os.path.join(ROOT, "conf"), version_base="1.3"):
-        run(compose("benchmark", ["methods=[rr]", "trials=3", "num_envs=3", "noisy=false",
-                                  "merge=true", *small]))  # fmt: skip
+    # merge: a second run of one method replaces its rows and keeps the others
+    _in_process("benchmark", "methods=[rr]", "trials=3", "num_envs=3", "noisy=false",
+                "merge=true", *small)  # fmt: skip
     res = json.loads((tmp_path / "table1.json").read_text())
     assert [(r["method"], r["rows"][0]["trials"]) for r in res] == [("gap_follow", 2), ("rr", 3)]
     assert "Rows: gap_follow." in (tmp_path / "tables.md").read_text()
@@ -257,13 +263,7 @@ def test_robustness_matrix_over_variations_with_merge(tmp_path):
     md = out.with_suffix(".md").read_text()
     assert "| road | `layout=road` |" in md and "rr @ 1.5 m" in md
     assert out.with_suffix(".png").stat().st_size > 10_000
-    # the rest in-process (a subprocess each cost CI ~10 s): the same `run` the script calls
-    from experiments.robustness import run
-
-    def robustness(*overrides):
-        with initialize_config_dir(config_dir=os.path.join(ROOT, "conf"), version_base="1.3"):
-            run(compose("robustness", overrides=list(overrides)))
-
+    robustness = functools.partial(_in_process, "robustness")  # the rest in-process
     # merge: re-measure one method, keep the other's rows (order: variation, then method)
     one = [*small[:-2], "only=[road]"]  # one variation re-measured: the others keep their place
     robustness("methods=[gap_follow]", "trials=3", "num_envs=3", "merge=true", *one)
