@@ -19,6 +19,7 @@ from omegaconf import DictConfig, OmegaConf
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from giveway.analysis.behaviours import BEHAVIOURS, detect, frequencies  # noqa: E402
 from giveway.analysis.plots import animate_episode, plot_episode, plot_gallery_index  # noqa: E402
+from giveway.cli import exit_on_user_error  # noqa: E402
 from giveway.config import (  # noqa: E402
     BehavioursConfig,
     EvaluationConfig,
@@ -29,7 +30,6 @@ from giveway.config import (  # noqa: E402
 )
 from giveway.evaluation.harness import evaluate  # noqa: E402
 from giveway.evaluation.scenarios import run_scenario  # noqa: E402
-from giveway.training.checkpoint import CheckpointError  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ("A", "B", "C", "D")
@@ -142,7 +142,7 @@ def stats(cfg: BehavioursConfig, out: Path) -> None:
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="behaviours")
 def main(dcfg: DictConfig) -> None:
-    try:
+    with exit_on_user_error():
         cfg = structured(BehavioursConfig, dcfg, "config")
         out = Path(cfg.out_dir)
         out.mkdir(parents=True, exist_ok=True)
@@ -150,9 +150,6 @@ def main(dcfg: DictConfig) -> None:
             stats(cfg, out)
             return
         done = [one(cfg, cfg.policy, sc, out) for sc in scenarios(cfg)]
-    except (ValueError, KeyError, FileNotFoundError, CheckpointError) as err:
-        print(f"error: {str(err).splitlines()[0]}", file=sys.stderr)
-        sys.exit(2)
     if cfg.scenario.name == "all":
         summary = [
             {k: v for k, v in d.items() if k != "trajectory"} | {"gif": cfg.gif} for d in done

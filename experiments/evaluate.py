@@ -17,15 +17,15 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from giveway.cli import exit_on_user_error  # noqa: E402
 from giveway.config import EvaluateConfig, structured  # noqa: E402
 from giveway.evaluation.harness import evaluate, result_json  # noqa: E402
 from giveway.evaluation.tables import per_gap_table, table1, write_json  # noqa: E402
-from giveway.training.checkpoint import CheckpointError  # noqa: E402
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="evaluate")
 def main(cfg: DictConfig) -> None:
-    try:
+    with exit_on_user_error():
         c = structured(EvaluateConfig, cfg, "config")
         given = {o.split("=")[0].lstrip("+~") for o in HydraConfig.get().overrides.task}
         if c.policy.eval_trials is not None and "eval.trials" not in given:
@@ -37,13 +37,6 @@ def main(cfg: DictConfig) -> None:
         if c.eval.out:  # fail now, not after every trial has run
             Path(c.eval.out).parent.mkdir(parents=True, exist_ok=True)
         result = evaluate(c.policy, c.env, c.eval, c.reward)
-    except (ValueError, KeyError, OSError, CheckpointError) as err:
-        msg = str(err).splitlines()[0]
-        print(
-            f"error: {msg.strip(chr(34) + chr(39)) if isinstance(err, KeyError) else msg}",
-            file=sys.stderr,
-        )
-        sys.exit(2)
     print(per_gap_table(result))
     print()
     print(table1([result], gaps=tuple(c.eval.gaps)))

@@ -17,6 +17,7 @@ import hydra
 from omegaconf import DictConfig
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from giveway.cli import CONFIG_ERRORS, exit_on_user_error  # noqa: E402
 from giveway.training.loop import request_stop, stopped, train  # noqa: E402
 
 
@@ -34,11 +35,8 @@ def main(cfg: DictConfig) -> None:
     # explicitly because shells start background jobs with it ignored
     signal.signal(signal.SIGTERM, _stop)
     signal.signal(signal.SIGINT, _stop)
-    try:
+    with exit_on_user_error(CONFIG_ERRORS):
         run_dir = train(cfg, command=" ".join(["python", *sys.argv]))
-    except (ValueError, KeyError, FileNotFoundError) as err:
-        print(f"error: {str(err).splitlines()[0]}", file=sys.stderr)
-        sys.exit(2)
     print(f"run directory: {run_dir}")
     if stopped():
         sys.exit(130)  # stopped by a signal, not finished

@@ -10,6 +10,7 @@ import pytest
 import torch
 from hydra import compose, initialize_config_dir
 
+from giveway.cli import CONFIG_ERRORS
 from giveway.env import GiveWayEnv
 from giveway.policies.learned import load_policy
 from giveway.training.averaging import live_actor
@@ -282,7 +283,7 @@ def test_executed_action_is_mixed_but_ppo_stores_the_policys(tmp_path):
 )
 def test_bad_configs_are_refused_with_a_clear_first_line(tmp_path, overrides, message):
     # in-process (a subprocess each took 12 s of CI): the errors the CLI turns into one line
-    with pytest.raises((ValueError, KeyError, FileNotFoundError)) as err:
+    with pytest.raises(CONFIG_ERRORS) as err:
         train(cfg(tmp_path, *overrides))
     assert message in str(err.value).splitlines()[0]
 
