@@ -58,6 +58,9 @@ class EnvConfig:
     # moves the corridor's width (tunnel_width or road_width) by uniform +-corridor_width_spread
     layout_mix: list[str] = field(default_factory=list)
     corridor_width_spread: float = 0.0
+    # training robustness: each episode draws the gap wall's thickness uniform in
+    # +-wall_thickness_spread around wall_thickness (ours; 0 keeps it fixed)
+    wall_thickness_spread: float = 0.0
     start_distance: float = 4.0
     # training robustness: each episode draws the start and goal distances uniform in
     # +-spread around start_distance / goal_distance (0 keeps them fixed)

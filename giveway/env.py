@@ -43,6 +43,7 @@ MAP_SIZE = 80
 MAP_RESOLUTION = 0.1
 STATE_DIM = 6  # [angular velocity, linear velocity, roll, pitch, goal x, goal y]
 _SHM = "/dev/shm"
+MIN_WALL = 0.05  # m: the thinnest gap wall `env.wall_thickness_spread` may draw
 END_WALLS = ("fixed", "follow")
 
 
@@ -205,20 +206,27 @@ class GiveWayEnv(EnvBase):
             "start_distance_spread",
             "goal_distance_spread",
             "corridor_width_spread",
+            "wall_thickness_spread",
         ):
             val = getattr(cfg, name)
             if not np.isfinite(val) or val < 0:
                 raise ValueError(f"env.{name} must be >= 0, got {val}")
-        # the nearest start keeps the whole footprint (any heading) clear of the gap's wall;
-        # the nearest goal circle lies past it
-        near_start = cfg.wall_thickness / 2 + float(np.hypot(*ROBOT_HALF)) + 0.1
+        if cfg.wall_thickness - cfg.wall_thickness_spread < MIN_WALL - 1e-9:
+            raise ValueError(
+                f"env.wall_thickness - env.wall_thickness_spread must be >= {MIN_WALL} m, got "
+                f"{cfg.wall_thickness} - {cfg.wall_thickness_spread}"
+            )
+        # the nearest start keeps the whole footprint (any heading) clear of the thickest gap
+        # wall drawn; the nearest goal circle lies past it
+        thickest = cfg.wall_thickness + cfg.wall_thickness_spread
+        near_start = thickest / 2 + float(np.hypot(*ROBOT_HALF)) + 0.1
         if cfg.start_distance - cfg.start_distance_spread < near_start:
             raise ValueError(
                 f"env.start_distance - env.start_distance_spread must be >= {near_start:.2f} m "
                 f"(a robot clear of the wall), got {cfg.start_distance} - "
                 f"{cfg.start_distance_spread}"
             )
-        near_goal = cfg.wall_thickness / 2 + cfg.goal_radius
+        near_goal = thickest / 2 + cfg.goal_radius
         if cfg.goal_distance - cfg.goal_distance_spread < near_goal:
             raise ValueError(
                 f"env.goal_distance - env.goal_distance_spread must be >= {near_goal:.2f} m "
@@ -361,7 +369,8 @@ class GiveWayEnv(EnvBase):
         """Slot e's scene. With an `rng`, the training randomisation: the layout from
         `env.layout_mix`, the corridor width +-`env.corridor_width_spread` (never narrower than
         the gap + 0.2 m), the gap centre +-`env.gap_offset_spread` around the slot's offset,
-        clamped to leave 0.05 m of wall at each side. Each is drawn only when it is on, so the
+        clamped to leave 0.05 m of wall at each side, the gap wall's thickness
+        +-`env.wall_thickness_spread`. Each is drawn only when it is on, so the
         episodes of a seed do not change when it is off. `scale` < 1 (the slot's
         `randomisation`) shrinks the spreads and keeps `env.layout` with probability 1 - scale,
         drawn on the noise stream."""
@@ -380,12 +389,15 @@ class GiveWayEnv(EnvBase):
             reach = max(corridor / 2 - width / 2 - 0.05, 0.0)
             shift = rng.uniform(-1, 1) * cfg.gap_offset_spread * scale
             offset = float(np.clip(offset + shift, -reach, reach))
+        thickness = cfg.wall_thickness
+        if cfg.wall_thickness_spread > 0 and rng is not None:
+            thickness += rng.uniform(-1, 1) * cfg.wall_thickness_spread * scale
         return Scene(
             layout,
             corridor,
             width,
             offset,
-            cfg.wall_thickness,
+            thickness,
             self.x_min,
             self.x_max,
         )

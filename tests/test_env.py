@@ -180,6 +180,10 @@ def test_goal_in_the_robot_frame(quiet_env):
         ({"goal_distance_spread": 3.5}, "env.goal_distance - env.goal_distance_spread"),
         ({"layout_mix": ["tunnel", "maze"]}, "env.layout_mix"),
         ({"corridor_width_spread": -0.5}, "env.corridor_width_spread"),
+        ({"wall_thickness_spread": -0.1}, "env.wall_thickness_spread"),
+        ({"wall_thickness_spread": 0.3}, "env.wall_thickness - env.wall_thickness_spread"),
+        # the nearest start must clear the thickest wall drawn (1.05 m without the spread)
+        ({"wall_thickness_spread": 0.25, "start_distance": 1.1}, "env.start_distance - env"),
         ({"raster_resolution": 0.0}, "env.raster_resolution"),
         ({"raster_resolution": 0.2}, "env.raster_resolution"),
         ({"corridor_width_spread": 3.6}, "env.corridor_width_spread"),
@@ -321,6 +325,29 @@ def test_layout_mix_and_corridor_spread_draw_per_episode():
     widths = {width for episode in drawn for _, width in episode}
     assert layouts == {"tunnel", "road"} and len(widths) == 24
     assert drawn == scenes()  # the same seed, the same scenes
+
+
+def test_wall_thickness_spread_draws_the_gap_wall_per_episode():
+    def run(spread, seed=0):
+        env = GiveWayEnv(num_envs=4, num_robots=2, seed=seed, wall_thickness_spread=spread)
+        walls, mapped = [], []
+        for _ in range(4):
+            env.reset()
+            walls.append([s.wall_thickness for s in env.scenes])
+            # the map shows this episode's wall: its occupied cells across x, 1 m beside the gap
+            m = env.mapper
+            iy, ix = int((1.0 - m.y0) / m.res), [int((x - m.x0) / m.res) for x in (-1.0, 1.0)]
+            mapped.append(m.bitmap[:, ix[0] : ix[1], iy].sum(axis=1) * m.res)
+        env.close()
+        return np.array(walls), np.array(mapped)
+
+    walls, mapped = run(0.2)
+    assert ((walls >= 0.1 - 1e-9) & (walls <= 0.5 + 1e-9)).all() and len(np.unique(walls)) == 16
+    assert np.abs(mapped - walls).max() <= 0.05  # within two raster cells
+    again, _ = run(0.2)
+    np.testing.assert_array_equal(walls, again)  # the same seed, the same walls
+    off, _ = run(0.0)
+    assert (off == 0.3).all()
 
 
 def test_randomised_fraction_mixes_nominal_and_randomised_episodes():

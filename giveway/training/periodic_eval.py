@@ -27,6 +27,7 @@ def periodic_eval_env(env: EnvConfig, ev: EvalConfig) -> EnvConfig:
         heading_noise=0.0,
         layout_mix=[],
         corridor_width_spread=0.0,
+        wall_thickness_spread=0.0,
         privileged_info=True,  # the outcome counting reads it; the actor never does
         noise=NoiseConfig(name="none", dropout=0.0),
     )
