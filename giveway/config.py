@@ -39,6 +39,17 @@ class NoiseConfig:
     episode_fraction: float = 1.0
 
 
+# EnvConfig's per-episode spreads (training robustness): each checked >= 0 by the env and
+# zeroed by the periodic evaluation, which is the nominal task
+SPREAD_FIELDS = (
+    "gap_offset_spread",
+    "start_distance_spread",
+    "goal_distance_spread",
+    "corridor_width_spread",
+    "wall_thickness_spread",
+)
+
+
 @dataclass
 class EnvConfig:
     """The give-way world (SPEC sections 1-3). Lengths in metres, angles in radians."""

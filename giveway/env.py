@@ -27,7 +27,7 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Composite, Unbounded
 from torchrl.envs import EnvBase
 
-from giveway.config import EnvConfig, RewardConfig, replace, structured
+from giveway.config import SPREAD_FIELDS, EnvConfig, RewardConfig, replace, structured
 from giveway.policies.prior import PRIORITIES, PriorController
 from giveway.sim.episode import sample_episode as draw_episode
 from giveway.sim.episode import separation_bounds
@@ -201,13 +201,7 @@ class GiveWayEnv(EnvBase):
             )
         if n.latency_steps < 0:
             raise ValueError(f"env.noise.latency_steps must be >= 0, got {n.latency_steps}")
-        for name in (
-            "gap_offset_spread",
-            "start_distance_spread",
-            "goal_distance_spread",
-            "corridor_width_spread",
-            "wall_thickness_spread",
-        ):
+        for name in SPREAD_FIELDS:
             val = getattr(cfg, name)
             if not np.isfinite(val) or val < 0:
                 raise ValueError(f"env.{name} must be >= 0, got {val}")

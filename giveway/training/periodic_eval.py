@@ -7,7 +7,14 @@ from __future__ import annotations
 
 import torch
 
-from giveway.config import EnvConfig, EvalConfig, NoiseConfig, TrainConfig, replace
+from giveway.config import (
+    SPREAD_FIELDS,
+    EnvConfig,
+    EvalConfig,
+    NoiseConfig,
+    TrainConfig,
+    replace,
+)
 from giveway.env import GiveWayEnv
 from giveway.evaluation.rollouts import run_episodes
 from giveway.policies.learned import evaluated_actor
@@ -21,13 +28,9 @@ def periodic_eval_env(env: EnvConfig, ev: EvalConfig) -> EnvConfig:
         env,
         num_envs=ev.num_envs,
         gap_width=ev.gap_width,
-        gap_offset_spread=0.0,
-        start_distance_spread=0.0,
-        goal_distance_spread=0.0,
+        **dict.fromkeys(SPREAD_FIELDS, 0.0),
         heading_noise=0.0,
         layout_mix=[],
-        corridor_width_spread=0.0,
-        wall_thickness_spread=0.0,
         privileged_info=True,  # the outcome counting reads it; the actor never does
         noise=NoiseConfig(name="none", dropout=0.0),
     )
