@@ -70,7 +70,7 @@ class EnvConfig:
     layout_mix: list[str] = field(default_factory=list)
     corridor_width_spread: float = 0.0
     # training robustness: each episode draws the gap wall's thickness uniform in
-    # +-wall_thickness_spread around wall_thickness (ours; 0 keeps it fixed)
+    # +-wall_thickness_spread around wall_thickness, cut at 0.05 m (ours; 0 keeps it fixed)
     wall_thickness_spread: float = 0.0
     start_distance: float = 4.0
     # training robustness: each episode draws the start and goal distances uniform in

@@ -43,7 +43,7 @@ MAP_SIZE = 80
 MAP_RESOLUTION = 0.1
 STATE_DIM = 6  # [angular velocity, linear velocity, roll, pitch, goal x, goal y]
 _SHM = "/dev/shm"
-MIN_WALL = 0.05  # m: the thinnest gap wall `env.wall_thickness_spread` may draw
+MIN_WALL = 0.05  # m: the thinnest gap wall (`env.wall_thickness` and its spread's draws)
 END_WALLS = ("fixed", "follow")
 
 
@@ -205,10 +205,9 @@ class GiveWayEnv(EnvBase):
             val = getattr(cfg, name)
             if not np.isfinite(val) or val < 0:
                 raise ValueError(f"env.{name} must be >= 0, got {val}")
-        if cfg.wall_thickness - cfg.wall_thickness_spread < MIN_WALL - 1e-9:
+        if cfg.wall_thickness < MIN_WALL - 1e-9:
             raise ValueError(
-                f"env.wall_thickness - env.wall_thickness_spread must be >= {MIN_WALL} m, got "
-                f"{cfg.wall_thickness} - {cfg.wall_thickness_spread}"
+                f"env.wall_thickness must be >= {MIN_WALL} m, got {cfg.wall_thickness}"
             )
         # the nearest start keeps the whole footprint (any heading) clear of the thickest gap
         # wall drawn; the nearest goal circle lies past it
@@ -364,8 +363,8 @@ class GiveWayEnv(EnvBase):
         `env.layout_mix`, the corridor width +-`env.corridor_width_spread` (never narrower than
         the gap + 0.2 m), the gap centre +-`env.gap_offset_spread` around the slot's offset,
         clamped to leave 0.05 m of wall at each side, the gap wall's thickness
-        +-`env.wall_thickness_spread`. Each is drawn only when it is on, so the
-        episodes of a seed do not change when it is off. `scale` < 1 (the slot's
+        +-`env.wall_thickness_spread` (never under MIN_WALL). Each is drawn only when it is
+        on, so the episodes of a seed do not change when it is off. `scale` < 1 (the slot's
         `randomisation`) shrinks the spreads and keeps `env.layout` with probability 1 - scale,
         drawn on the noise stream."""
         p = self.slot_params
@@ -385,7 +384,11 @@ class GiveWayEnv(EnvBase):
             offset = float(np.clip(offset + shift, -reach, reach))
         thickness = cfg.wall_thickness
         if cfg.wall_thickness_spread > 0 and rng is not None:
-            thickness += rng.uniform(-1, 1) * cfg.wall_thickness_spread * scale
+            # uniform on +-spread cut at MIN_WALL, so a draw may reach past twice the nominal
+            # wall (the same draws as an uncut +-spread wherever it stays above MIN_WALL)
+            reach = cfg.wall_thickness_spread * scale
+            low = max(thickness - reach, MIN_WALL)
+            thickness = low + (rng.uniform(-1, 1) + 1) / 2 * (thickness + reach - low)
         return Scene(
             layout,
             corridor,

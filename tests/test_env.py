@@ -7,7 +7,7 @@ import pytest
 import torch
 from torchrl.envs.utils import check_env_specs
 
-from giveway.env import GiveWayEnv, make_slot_params
+from giveway.env import MIN_WALL, GiveWayEnv, make_slot_params
 
 
 def act(env, td, actions):
@@ -181,7 +181,7 @@ def test_goal_in_the_robot_frame(quiet_env):
         ({"layout_mix": ["tunnel", "maze"]}, "env.layout_mix"),
         ({"corridor_width_spread": -0.5}, "env.corridor_width_spread"),
         ({"wall_thickness_spread": -0.1}, "env.wall_thickness_spread"),
-        ({"wall_thickness_spread": 0.3}, "env.wall_thickness - env.wall_thickness_spread"),
+        ({"wall_thickness": 0.04}, "env.wall_thickness must be"),
         # the nearest start must clear the thickest wall drawn (1.05 m without the spread)
         ({"wall_thickness_spread": 0.25, "start_distance": 1.1}, "env.start_distance - env"),
         ({"raster_resolution": 0.0}, "env.raster_resolution"),
@@ -348,6 +348,9 @@ def test_wall_thickness_spread_draws_the_gap_wall_per_episode():
     np.testing.assert_array_equal(walls, again)  # the same seed, the same walls
     off, _ = run(0.0)
     assert (off == 0.3).all()
+    # a spread past the nominal wall is cut at MIN_WALL: the draws reach 0.6 m and above
+    wide, _ = run(0.35)
+    assert wide.min() >= MIN_WALL - 1e-9 and wide.max() <= 0.65 + 1e-9 and wide.max() > 0.55
 
 
 def test_randomised_fraction_mixes_nominal_and_randomised_episodes():
