@@ -385,10 +385,10 @@ class GiveWayEnv(EnvBase):
         thickness = cfg.wall_thickness
         if cfg.wall_thickness_spread > 0 and rng is not None:
             # uniform on +-spread cut at MIN_WALL, so a draw may reach past twice the nominal
-            # wall (the same draws as an uncut +-spread wherever it stays above MIN_WALL)
+            # wall; one number from the stream as before, so the same draws (to rounding)
+            # wherever the range stays above MIN_WALL
             reach = cfg.wall_thickness_spread * scale
-            low = max(thickness - reach, MIN_WALL)
-            thickness = low + (rng.uniform(-1, 1) + 1) / 2 * (thickness + reach - low)
+            thickness = rng.uniform(max(thickness - reach, MIN_WALL), thickness + reach)
         return Scene(
             layout,
             corridor,
