@@ -37,6 +37,9 @@ class NoiseConfig:
     # training robustness: each episode has this profile's noise with this probability, else
     # none at all (1.0: every episode); lets one run see clean and noisy episodes
     episode_fraction: float = 1.0
+    # false: the episodes drawn with the env's randomisation (spreads, layout mix, heading
+    # noise; see env.randomised_fraction) are noise-free, the nominal ones noisy as above (ours)
+    on_randomised: bool = True
 
 
 # EnvConfig's per-episode spreads (training robustness): each checked >= 0 by the env and

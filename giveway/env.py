@@ -440,9 +440,13 @@ class GiveWayEnv(EnvBase):
         self.time_to_goal[e] = np.nan
         self.robot_collision[e] = False
         self.steps[e] = 0
+        noisy = True
         if cfg.noise.episode_fraction < 1.0:  # drawn only when on: the noise stream, not the
             # episode's, so starts and goals stay those of the seed
-            self.noisy[e] = self._noise_rng[e].random() < cfg.noise.episode_fraction
+            noisy = bool(self._noise_rng[e].random() < cfg.noise.episode_fraction)
+        # noise.on_randomised false: an episode with a randomised geometry or start is clean,
+        # so the noisy precision is trained on the nominal geometry only
+        self.noisy[e] = noisy and (cfg.noise.on_randomised or scale == 0.0)
         on = float(self.noisy[e])
         if not self.noisy[e]:
             self.action_scale[e] = 1.0

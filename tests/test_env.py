@@ -387,6 +387,37 @@ def test_randomised_fraction_mixes_nominal_and_randomised_episodes():
         GiveWayEnv(num_envs=1, randomised_fraction=1.5)
 
 
+def test_noise_on_randomised_false_keeps_randomised_episodes_clean():
+    """`env.noise.on_randomised: false`: the episodes drawn with the randomisation are
+    noise-free, the nominal ones noisy with `episode_fraction`; true leaves the two independent."""
+
+    def draws(on_randomised):
+        env = GiveWayEnv(
+            num_envs=4,
+            num_robots=2,
+            seed=1,
+            gap_offset_spread=0.5,
+            heading_noise=0.2,
+            randomised_fraction=0.5,
+            config={"noise": {**NOISY, "episode_fraction": 0.75, "on_randomised": on_randomised}},
+        )
+        out = []
+        for _ in range(10):
+            info = env.reset()["agents", "info"]
+            for e, scene in enumerate(env.scenes):
+                nominal = scene.gap_offset == 0.0 and bool((info["pose"][e, :, 2] == 0.0).all())
+                out.append((nominal, bool(env.noisy[e])))
+        env.close()
+        return out
+
+    clean = draws(False)
+    assert not any(noisy for nominal, noisy in clean if not nominal)
+    assert any(noisy for nominal, noisy in clean if nominal)
+    assert any(not nominal for nominal, _ in clean)
+    mixed = draws(True)
+    assert any(noisy for nominal, noisy in mixed if not nominal)
+
+
 def test_randomisation_slot_parameter_scales_the_spreads():
     """The `randomisation` slot parameter (the randomisation curriculum's output): 0 draws
     the nominal scene and starts, 1 (the default) the env's spreads in full, 0.3 a layout

@@ -42,7 +42,7 @@ class PeriodicEvaluation:
         nominal = periodic_eval_env(cfg.env, cfg.eval)
         self.envs = {"eval/": GiveWayEnv(config=nominal, reward=cfg.reward, seed=self.seed)}
         if cfg.eval.noisy:  # the training's noise profile in every episode
-            noise = replace(cfg.env.noise, episode_fraction=1.0)
+            noise = replace(cfg.env.noise, episode_fraction=1.0, on_randomised=True)
             noisy = replace(nominal, noise=noise)
             self.envs["eval_noisy/"] = GiveWayEnv(config=noisy, reward=cfg.reward, seed=self.seed)
 
