@@ -75,6 +75,9 @@ class EnvConfig:
     # training robustness: each episode draws the gap wall's thickness uniform in
     # +-wall_thickness_spread around wall_thickness, cut at 0.05 m (ours; 0 keeps it fixed)
     wall_thickness_spread: float = 0.0
+    # both: the draw above; thicker: uniform in [wall_thickness, wall_thickness + spread], never
+    # thinner than the nominal wall (ours)
+    wall_thickness_draw: str = "both"
     start_distance: float = 4.0
     # training robustness: each episode draws the start and goal distances uniform in
     # +-spread around start_distance / goal_distance (0 keeps them fixed)

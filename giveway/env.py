@@ -205,6 +205,11 @@ class GiveWayEnv(EnvBase):
             val = getattr(cfg, name)
             if not np.isfinite(val) or val < 0:
                 raise ValueError(f"env.{name} must be >= 0, got {val}")
+        if cfg.wall_thickness_draw not in ("both", "thicker"):
+            raise ValueError(
+                f"env.wall_thickness_draw must be 'both' or 'thicker', got "
+                f"{cfg.wall_thickness_draw!r}"
+            )
         if cfg.wall_thickness < MIN_WALL - 1e-9:
             raise ValueError(
                 f"env.wall_thickness must be >= {MIN_WALL} m, got {cfg.wall_thickness}"
@@ -363,7 +368,8 @@ class GiveWayEnv(EnvBase):
         `env.layout_mix`, the corridor width +-`env.corridor_width_spread` (never narrower than
         the gap + 0.2 m), the gap centre +-`env.gap_offset_spread` around the slot's offset,
         clamped to leave 0.05 m of wall at each side, the gap wall's thickness
-        +-`env.wall_thickness_spread` (never under MIN_WALL). Each is drawn only when it is
+        +-`env.wall_thickness_spread` (never under MIN_WALL; only + with
+        `env.wall_thickness_draw=thicker`). Each is drawn only when it is
         on, so the episodes of a seed do not change when it is off. `scale` < 1 (the slot's
         `randomisation`) shrinks the spreads and keeps `env.layout` with probability 1 - scale,
         drawn on the noise stream."""
@@ -388,7 +394,8 @@ class GiveWayEnv(EnvBase):
             # wall; one number from the stream as before, so the same draws (to rounding)
             # wherever the range stays above MIN_WALL
             reach = cfg.wall_thickness_spread * scale
-            thickness = rng.uniform(max(thickness - reach, MIN_WALL), thickness + reach)
+            thinnest = thickness if cfg.wall_thickness_draw == "thicker" else thickness - reach
+            thickness = rng.uniform(max(thinnest, MIN_WALL), thickness + reach)
         return Scene(
             layout,
             corridor,

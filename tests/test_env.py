@@ -182,6 +182,7 @@ def test_goal_in_the_robot_frame(quiet_env):
         ({"corridor_width_spread": -0.5}, "env.corridor_width_spread"),
         ({"wall_thickness_spread": -0.1}, "env.wall_thickness_spread"),
         ({"wall_thickness": 0.04}, "env.wall_thickness must be"),
+        ({"wall_thickness_draw": "thinner"}, "env.wall_thickness_draw"),
         # the nearest start must clear the thickest wall drawn (1.05 m without the spread)
         ({"wall_thickness_spread": 0.25, "start_distance": 1.1}, "env.start_distance - env"),
         ({"raster_resolution": 0.0}, "env.raster_resolution"),
@@ -328,8 +329,14 @@ def test_layout_mix_and_corridor_spread_draw_per_episode():
 
 
 def test_wall_thickness_spread_draws_the_gap_wall_per_episode():
-    def run(spread, seed=0):
-        env = GiveWayEnv(num_envs=4, num_robots=2, seed=seed, wall_thickness_spread=spread)
+    def run(spread, seed=0, draw="both"):
+        env = GiveWayEnv(
+            num_envs=4,
+            num_robots=2,
+            seed=seed,
+            wall_thickness_spread=spread,
+            wall_thickness_draw=draw,
+        )
         walls, mapped = [], []
         for _ in range(4):
             env.reset()
@@ -348,6 +355,10 @@ def test_wall_thickness_spread_draws_the_gap_wall_per_episode():
     np.testing.assert_array_equal(walls, again)  # the same seed, the same walls
     off, _ = run(0.0)
     assert (off == 0.3).all()
+    # thicker: only walls at least the nominal 0.3 m, over the whole +spread range
+    thick, mapped = run(0.2, draw="thicker")
+    assert ((thick >= 0.3 - 1e-9) & (thick <= 0.5 + 1e-9)).all() and thick.max() > 0.45
+    assert (walls < 0.3).any() and np.abs(mapped - thick).max() <= 0.05
     # a spread past the nominal wall is cut at MIN_WALL: the draws reach 0.6 m and above
     wide, _ = run(0.35)
     assert wide.min() >= MIN_WALL - 1e-9 and wide.max() <= 0.65 + 1e-9 and wide.max() > 0.55

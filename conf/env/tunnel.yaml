@@ -16,6 +16,7 @@ gap_offset_spread: 0.0   # per episode: the gap centre moves by uniform +-this (
 layout_mix: []           # per episode: the layout drawn from this list, e.g. [tunnel,road] (training robustness)
 corridor_width_spread: 0.0  # per episode: tunnel_width / road_width uniform +-this (training robustness)
 wall_thickness_spread: 0.0  # per episode: the gap wall's thickness uniform +-this, >= 0.05 m (training robustness)
+wall_thickness_draw: both  # both: +-spread; thicker: only + (never thinner than wall_thickness)
 start_distance: 4.0
 start_distance_spread: 0.0  # per episode: start distance uniform +-this (training robustness)
 start_separation: [1.0, 3.0]
