@@ -45,6 +45,7 @@ STATE_DIM = 6  # [angular velocity, linear velocity, roll, pitch, goal x, goal y
 _SHM = "/dev/shm"
 MIN_WALL = 0.05  # m: the thinnest gap wall (`env.wall_thickness` and its spread's draws)
 END_WALLS = ("fixed", "follow")
+WALL_DRAWS = ("both", "thicker")  # `env.wall_thickness_draw`: +-spread, or + only
 
 
 def _spread(rng: np.random.Generator, centre: float, spread: float) -> float:
@@ -205,10 +206,9 @@ class GiveWayEnv(EnvBase):
             val = getattr(cfg, name)
             if not np.isfinite(val) or val < 0:
                 raise ValueError(f"env.{name} must be >= 0, got {val}")
-        if cfg.wall_thickness_draw not in ("both", "thicker"):
+        if cfg.wall_thickness_draw not in WALL_DRAWS:
             raise ValueError(
-                f"env.wall_thickness_draw must be 'both' or 'thicker', got "
-                f"{cfg.wall_thickness_draw!r}"
+                f"env.wall_thickness_draw: {cfg.wall_thickness_draw!r}; known: {list(WALL_DRAWS)}"
             )
         if cfg.wall_thickness < MIN_WALL - 1e-9:
             raise ValueError(
