@@ -89,6 +89,10 @@ class EnvConfig:
     # training robustness: each episode draws the randomisation above (layout mix, spreads,
     # heading noise) with this probability, else it is the nominal layout and starts
     randomised_fraction: float = 1.0
+    # [low, high]: a randomised episode draws its gap width uniform in [max(low, the slot's
+    # gap), high], so new geometry is met where the opening leaves room to learn it while the
+    # nominal episodes keep the narrow gap (ours; empty: the slot's gap, e.g. the curriculum's)
+    randomised_gap_width: list[float] = field(default_factory=list)
     goal_radius: float = 0.5
     goal_min_separation: float = 1.5  # our choice: goals this far apart laterally (clamped)
     corridor_margin: float = 3.0  # end walls this far behind the starts and past the goals

@@ -206,6 +206,12 @@ class GiveWayEnv(EnvBase):
             val = getattr(cfg, name)
             if not np.isfinite(val) or val < 0:
                 raise ValueError(f"env.{name} must be >= 0, got {val}")
+        wide = list(cfg.randomised_gap_width)
+        if wide and (len(wide) != 2 or not 0.0 < wide[0] <= wide[1]):
+            raise ValueError(
+                "env.randomised_gap_width must be [] or [low, high] with 0 < low <= high, "
+                f"got {wide}"
+            )
         if cfg.wall_thickness_draw not in WALL_DRAWS:
             raise ValueError(
                 f"env.wall_thickness_draw: {cfg.wall_thickness_draw!r}; known: {list(WALL_DRAWS)}"
@@ -254,6 +260,8 @@ class GiveWayEnv(EnvBase):
                 f"({narrowest:.2f} m) cannot fit the start separation: {err}"
             ) from None
         GiveWayEnv.check_gap(cfg, cfg.gap_width, cfg.gap_offset)
+        if wide:
+            GiveWayEnv.check_gap(cfg, wide[1], cfg.gap_offset)
 
     @staticmethod
     def check_gap(cfg: EnvConfig, width: float, offset: float) -> None:
@@ -365,11 +373,11 @@ class GiveWayEnv(EnvBase):
         self, e: int, rng: np.random.Generator | None = None, scale: float = 1.0
     ) -> Scene:
         """Slot e's scene. With an `rng`, the training randomisation: the layout from
-        `env.layout_mix`, the corridor width +-`env.corridor_width_spread` (never narrower than
-        the gap + 0.2 m), the gap centre +-`env.gap_offset_spread` around the slot's offset,
-        clamped to leave 0.05 m of wall at each side, the gap wall's thickness
-        +-`env.wall_thickness_spread` (never under MIN_WALL; only + with
-        `env.wall_thickness_draw=thicker`). Each is drawn only when it is
+        `env.layout_mix`, the gap width from `env.randomised_gap_width`, the corridor width
+        +-`env.corridor_width_spread` (never narrower than the gap + 0.2 m), the gap centre
+        +-`env.gap_offset_spread` around the slot's offset, clamped to leave 0.05 m of wall at
+        each side, the gap wall's thickness +-`env.wall_thickness_spread` (never under
+        MIN_WALL; only + with `env.wall_thickness_draw=thicker`). Each is drawn only when it is
         on, so the episodes of a seed do not change when it is off. `scale` < 1 (the slot's
         `randomisation`) shrinks the spreads and keeps `env.layout` with probability 1 - scale,
         drawn on the noise stream."""
@@ -381,6 +389,10 @@ class GiveWayEnv(EnvBase):
             drawn = cfg.layout_mix[int(rng.integers(len(cfg.layout_mix)))]
             if scale >= 1.0 or self._noise_rng[e].random() < scale:
                 layout, corridor = drawn, cfg.width_of(drawn)
+        if rng is not None and cfg.randomised_gap_width:
+            low, high = cfg.randomised_gap_width
+            low = max(low, width)  # never narrower than the slot's (the curriculum's) gap
+            width += (rng.uniform(low, max(low, high)) - width) * scale
         if rng is not None and cfg.corridor_width_spread > 0:
             corridor += rng.uniform(-1, 1) * cfg.corridor_width_spread * scale
             corridor = max(corridor, width + 0.2 + 2 * abs(offset))

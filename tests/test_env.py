@@ -183,6 +183,9 @@ def test_goal_in_the_robot_frame(quiet_env):
         ({"wall_thickness_spread": -0.1}, "env.wall_thickness_spread"),
         ({"wall_thickness": 0.04}, "env.wall_thickness must be"),
         ({"wall_thickness_draw": "thinner"}, "env.wall_thickness_draw"),
+        ({"randomised_gap_width": [1.2]}, "env.randomised_gap_width"),
+        ({"randomised_gap_width": [1.6, 1.2]}, "env.randomised_gap_width"),
+        ({"layout_mix": ["tunnel", "road"], "randomised_gap_width": [1.0, 3.2]}, "env.road_width"),
         # the nearest start must clear the thickest wall drawn (1.05 m without the spread)
         ({"wall_thickness_spread": 0.25, "start_distance": 1.1}, "env.start_distance - env"),
         ({"raster_resolution": 0.0}, "env.raster_resolution"),
@@ -680,3 +683,33 @@ def test_raster_resolution_reaches_the_mapper():
     env = GiveWayEnv(num_envs=1, raster_resolution=0.025, seed=0)
     assert env.mapper.res == 0.025
     assert env.reset()["agents", "observation", "occupancy"].shape[-2:] == (80, 80)
+
+
+def test_randomised_gap_width_widens_only_the_randomised_episodes():
+    def run(seed=0, wide=(1.2, 1.6)):
+        env = GiveWayEnv(
+            num_envs=8,
+            num_robots=2,
+            seed=seed,
+            randomised_gap_width=list(wide),
+            randomised_fraction=0.5,
+            gap_offset_spread=0.3,
+        )
+        widths, reported = [], []
+        for _ in range(4):
+            td = env.reset()
+            widths.append([s.gap_width for s in env.scenes])
+            reported.append(td["info", "gap_width"][:, 0].tolist())
+        env.close()
+        return np.array(widths), np.array(reported)
+
+    widths, reported = run()
+    nominal = np.isclose(widths, 0.85)
+    wide = ~nominal
+    assert nominal.sum() >= 4 and wide.sum() >= 4  # about half of the 32 episodes each way
+    assert ((widths[wide] >= 1.2 - 1e-9) & (widths[wide] <= 1.6 + 1e-9)).all()
+    assert len(np.unique(widths[wide])) == wide.sum()  # drawn, not one fixed width
+    np.testing.assert_allclose(reported, widths)  # the info says the episode's own gap
+    np.testing.assert_array_equal(widths, run()[0])  # the same seed, the same gaps
+    # never narrower than the slot's gap: [0.5, 0.7] below the 0.85 m gap leaves it as is
+    assert np.isclose(run(wide=(0.5, 0.7))[0], 0.85).all()

@@ -24,6 +24,7 @@ heading_noise: 0.0
 goal_distance: 4.0
 goal_distance_spread: 0.0   # per episode: goal distance uniform +-this (training robustness)
 randomised_fraction: 1.0  # the share of episodes drawn with the randomisation above (else nominal)
+randomised_gap_width: []  # [low, high]: randomised episodes draw the gap width in [max(low, gap), high]
 goal_radius: 0.5
 goal_min_separation: 1.5
 corridor_margin: 3.0

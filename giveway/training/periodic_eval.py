@@ -31,6 +31,7 @@ def periodic_eval_env(env: EnvConfig, ev: EvalConfig) -> EnvConfig:
         **dict.fromkeys(SPREAD_FIELDS, 0.0),
         heading_noise=0.0,
         layout_mix=[],
+        randomised_gap_width=[],
         privileged_info=True,  # the outcome counting reads it; the actor never does
         noise=NoiseConfig(name="none", dropout=0.0),
     )

@@ -238,6 +238,7 @@ def test_the_periodic_evaluation_is_the_nominal_task():
         layout_mix=["tunnel", "road"],
         corridor_width_spread=0.5,
         wall_thickness_spread=0.2,
+        randomised_gap_width=[1.0, 1.6],
         noise=noisy,
     )
     ev = periodic_eval_env(train_env, EvalConfig(gap_width=0.85, num_envs=4))
