@@ -286,7 +286,9 @@ class GiveWayEnv(EnvBase):
         self.noisy = np.ones(n, dtype=bool)  # this episode has the profile's noise
         self.false_positive = np.zeros(n)
         self.gap = np.zeros((n, 2), dtype=np.float32)  # width, offset of each slot's scene
-        self.share = np.ones(n, dtype=np.float32)  # `randomisation` slot parameter at reset
+        # the randomisation share each slot's episode was drawn at: the `randomisation` slot
+        # parameter at reset, or -1 where `env.randomised_fraction` kept it nominal
+        self.share = np.ones(n, dtype=np.float32)
         self.obs_state = np.zeros((n, r, STATE_DIM), dtype=np.float32)
         self.obs_map = np.zeros((n, r, MAP_SIZE, MAP_SIZE), dtype=np.uint8)
         self._map_history: list[np.ndarray] = []
@@ -424,8 +426,9 @@ class GiveWayEnv(EnvBase):
         randomised = True
         if cfg.randomised_fraction < 1.0:  # the noise stream, as for `noise.episode_fraction`
             randomised = bool(self._noise_rng[e].random() < cfg.randomised_fraction)
-        self.share[e] = float(self.slot_params["randomisation"][e])
-        scale = float(self.share[e]) * randomised
+        share = float(self.slot_params["randomisation"][e])
+        self.share[e] = share if randomised else -1.0
+        scale = share * randomised
         scene = self._scene_for(e, rng if randomised else None, scale)
         start = _spread(rng, cfg.start_distance, cfg.start_distance_spread * scale)
         goal = _spread(rng, cfg.goal_distance, cfg.goal_distance_spread * scale)

@@ -695,17 +695,20 @@ def test_randomised_gap_width_widens_only_the_randomised_episodes():
             randomised_fraction=0.5,
             gap_offset_spread=0.3,
         )
-        widths, reported = [], []
+        widths, reported, shares = [], [], []
         for _ in range(4):
             td = env.reset()
             widths.append([s.gap_width for s in env.scenes])
             reported.append(td["info", "gap_width"][:, 0].tolist())
+            shares.append(td["info", "randomisation"][:, 0].tolist())
         env.close()
-        return np.array(widths), np.array(reported)
+        return np.array(widths), np.array(reported), np.array(shares)
 
-    widths, reported = run()
+    widths, reported, shares = run()
     nominal = np.isclose(widths, 0.85)
     wide = ~nominal
+    # the info tells the kinds apart: the share drawn at (1), -1 for a nominal episode
+    assert (shares[wide] == 1.0).all() and (shares[nominal] == -1.0).all()
     assert nominal.sum() >= 4 and wide.sum() >= 4  # about half of the 32 episodes each way
     assert ((widths[wide] >= 1.2 - 1e-9) & (widths[wide] <= 1.6 + 1e-9)).all()
     assert len(np.unique(widths[wide])) == wide.sum()  # drawn, not one fixed width

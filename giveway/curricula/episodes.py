@@ -20,7 +20,9 @@ class Episode:
     timeout: bool
     seconds: float  # episode length
     gap_width: float = math.nan  # the gap it was drawn at (NaN: not known)
-    randomisation: float = math.nan  # the randomisation share it was drawn at (NaN: not known)
+    # the randomisation share it was drawn at; -1: kept nominal by `env.randomised_fraction`
+    # (NaN: not known)
+    randomisation: float = math.nan
 
 
 def finished_episodes(batch: TensorDictBase) -> list[Episode]:

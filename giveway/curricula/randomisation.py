@@ -10,7 +10,8 @@ at or below that rate steps it back down, so the share follows what the policy c
 (automatic domain randomisation, one knob). It reaches the env through the `randomisation`
 slot parameter, at each slot's next reset, so after a step the episodes still running (one
 a slot) finish at the old share: each episode carries the share it was drawn at (the env's
-("info", "randomisation")), and one drawn at another share than its unit's now is not counted.
+("info", "randomisation"); -1 for one `env.randomised_fraction` kept nominal, which counts),
+and one drawn at another share than its unit's now is not counted.
 """
 
 from __future__ import annotations
@@ -72,8 +73,11 @@ class RandomisationHook:
         """One finished episode of a unit at the target gap."""
         if not self.cfg.enabled:
             return
-        if abs(ep.randomisation - self.scale[unit]) > 1e-4:  # drawn before the last step
-            self.stale += 1  # (NaN: not known, counted)
+        # drawn at another share: before the last step (one kept nominal by
+        # `env.randomised_fraction`, -1, is the same at any share and counts; NaN: not known,
+        # counted)
+        if ep.randomisation >= 0.0 and abs(ep.randomisation - self.scale[unit]) > 1e-4:
+            self.stale += 1
             return
         down = self.cfg.window_rate_down
         if self.level[unit] >= self.top and down is None:

@@ -128,6 +128,19 @@ def _batch_metrics(batch: Any, curriculum: Curriculum) -> dict[str, float]:
         out["train/stuck"] = 100.0 * np.mean(
             [not (e.curriculum_success or e.robot_collision or e.timeout) for e in eps]
         )
+        # with `env.randomised_fraction` < 1 both kinds run side by side: split, so a run
+        # learning new geometry shows whether the nominal task holds
+        drew = [e.randomisation >= 0.0 for e in eps]  # -1: kept nominal (NaN: not known)
+        if any(drew) and not all(drew):
+            for kind, picked in (("randomised", True), ("nominal", False)):
+                part = [e for e, d in zip(eps, drew, strict=True) if d is picked]
+                out[f"train/goal_success_{kind}"] = 100.0 * np.mean(
+                    [e.curriculum_success for e in part]
+                )
+                out[f"train/success_{kind}"] = 100.0 * np.mean([e.success for e in part])
+                out[f"train/robot_collision_{kind}"] = 100.0 * np.mean(
+                    [e.robot_collision for e in part]
+                )
         ttg = [e.seconds for e in eps if e.curriculum_success]
         if ttg:
             out["train/ttg"] = float(np.mean(ttg))

@@ -166,7 +166,8 @@ def test_randomisation_rises_at_the_target_on_clean_successes_only():
     # the episode running at the step was drawn at 0: not counted; 0.8 after 5 drawn at 0.4
     feed(cur, ep(0, share=0.0), *[ep(0, share=0.4) for _ in range(4)])
     assert cur.randomisation.scale[0] == pytest.approx(0.4) and cur.randomisation.stale == 1
-    feed(cur, ep(0, share=0.4))
+    # one kept nominal by env.randomised_fraction (-1) is the same at any share: counted
+    feed(cur, ep(0, share=-1.0))
     assert cur.randomisation.scale[0] == pytest.approx(0.8)
     assert cur.log()["curriculum/randomisation_stale"] == 1.0
     feed(cur, *[ep(0) for _ in range(12)])

@@ -5,17 +5,20 @@ import signal
 import subprocess
 import sys
 import time
+from types import SimpleNamespace
 
 import pytest
 import torch
 from hydra import compose, initialize_config_dir
+from tensordict import TensorDict
 
 from giveway.cli import CONFIG_ERRORS
+from giveway.curricula.episodes import Episode
 from giveway.env import GiveWayEnv
 from giveway.policies.learned import load_policy
 from giveway.training.averaging import live_actor
 from giveway.training.checkpoint import CheckpointError, load_checkpoint
-from giveway.training.loop import train
+from giveway.training.loop import _batch_metrics, train
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 TINY = [
@@ -222,6 +225,39 @@ def test_resume_can_restart_the_curriculum_under_new_randomisation(tmp_path):
     assert second["config"]["env"]["layout_mix"] == ["tunnel", "road"]
     gaps = [g for _, g in scalars(tmp_path, "curriculum/gap_mean")]
     assert gaps[:4] == [0.85] * 4 and gaps[4] > 0.85  # restarted from curriculum.gap.start
+
+
+def test_training_success_is_split_into_randomised_and_nominal_episodes():
+    """With `env.randomised_fraction` < 1 the log says how each kind of episode does, so a
+    run learning new geometry shows whether the nominal task holds."""
+
+    def metrics(shares):
+        eps = [
+            Episode(i, 0, ok, ok, not ok, False, False, 10.0, 0.85, share)
+            for i, (ok, share) in enumerate(shares)
+        ]
+        n = len(eps)
+        batch = TensorDict(
+            {
+                "next": {
+                    "done": torch.ones(n, 1, dtype=torch.bool),
+                    "agents": {"episode_reward": torch.zeros(n, 2, 1)},
+                }
+            },
+            batch_size=[n],
+        )
+        return _batch_metrics(batch, SimpleNamespace(episodes=eps))
+
+    # three randomised (two reached), one kept nominal (-1, a collision)
+    out = metrics([(True, 1.0), (True, 0.5), (False, 1.0), (False, -1.0)])
+    assert out["train/goal_success_randomised"] == pytest.approx(200 / 3)
+    assert out["train/goal_success_nominal"] == 0.0
+    assert out["train/robot_collision_nominal"] == 100.0
+    assert out["train/success_randomised"] == pytest.approx(200 / 3)
+    assert out["train/goal_success"] == 50.0
+    # one kind only (every episode randomised, the default, or none known): no split
+    for shares in ([(True, 1.0), (False, 1.0)], [(True, float("nan"))]):
+        assert not any(k.endswith("_nominal") for k in metrics(shares))
 
 
 def test_the_periodic_evaluation_is_the_nominal_task():
