@@ -88,12 +88,18 @@ def run(cfg: DictConfig) -> None:
                 flush=True,
             )
     out = Path(cfg.out)
+    if out.suffix in (".json", ".md", ".png"):  # out=results/robustness.json: the same stem
+        out = out.with_suffix("")
     out.parent.mkdir(parents=True, exist_ok=True)
-    if cfg.merge and out.with_suffix(".json").exists():  # keep the other methods' rows
+
+    def beside(ext: str) -> Path:  # not with_suffix: out=rob_gap1.5 must not lose its ".5"
+        return out.with_name(out.name + ext)
+
+    if cfg.merge and beside(".json").exists():  # keep the other methods' rows
         fresh = {(r["variation"], r["method"]) for r in results}
         kept = [
             r
-            for r in json.loads(out.with_suffix(".json").read_text())
+            for r in json.loads(beside(".json").read_text())
             if (r["variation"], r["method"]) not in fresh
         ]
         # variations in the config's order (ones it no longer has: last, as they were), then
@@ -109,16 +115,16 @@ def run(cfg: DictConfig) -> None:
                 merged.index(r),
             ),
         )
-    write_json(out.with_suffix(".json"), results)
+    write_json(beside(".json"), results)
     md = [
         "# Robustness: held-out variations of layout, geometry and starts\n",
         *(f"{line}\n" for line in measured_lines(results)),
         "Success % (failures: RC robot-robot collisions, OC obstacle contacts, TO timeouts).\n",
         robustness_markdown(results),
-        f"\n![heatmap]({out.with_suffix('.png').name})\n",
+        f"\n![heatmap]({beside('.png').name})\n",
     ]
-    out.with_suffix(".md").write_text("\n".join(md) + "\n")
-    plot_robustness(results, out.with_suffix(".png"))
+    beside(".md").write_text("\n".join(md) + "\n")
+    plot_robustness(results, beside(".png"))
     print(f"results: {out}.json, {out}.md, {out}.png")
 
 

@@ -247,27 +247,31 @@ def test_benchmark_writes_both_tables_and_the_summary(tmp_path):
 
 
 def test_robustness_matrix_over_variations_with_merge(tmp_path):
-    out = tmp_path / "rob"
+    out = tmp_path / "rob_1.5"  # a dot in the name: the files are rob_1.5.json, .md, .png
+
+    def at(ext):
+        return tmp_path / f"rob_1.5{ext}"
+
     chosen = ["only=[nominal,road,offset]", "+variations.offset={gap_offset:0.3}"]
     small = ["gaps=[1.5]", "env.episode_seconds=15", "progress=false", f"out={out}", *chosen]
     script = "experiments/robustness.py"
     p = _cli("methods=[rr,gap_follow]", "trials=2", "num_envs=2", *small, script=script)
     assert p.returncode == 0, p.stderr
-    res = json.loads(out.with_suffix(".json").read_text())
+    res = json.loads(at(".json").read_text())
     assert [(r["variation"], r["method"]) for r in res] == [
         (v, m) for v in ("nominal", "road", "offset") for m in ("rr", "gap_follow")
     ]
     road = res[2]
     assert road["overrides"] == {"layout": "road"} and road["config"]["env"]["layout"] == "road"
     assert res[4]["config"]["env"]["gap_offset"] == 0.3 and res[0]["rows"][0]["trials"] == 2
-    md = out.with_suffix(".md").read_text()
+    md = at(".md").read_text()
     assert "| road | `layout=road` |" in md and "rr @ 1.5 m" in md
-    assert out.with_suffix(".png").stat().st_size > 10_000
+    assert at(".png").stat().st_size > 10_000
     robustness = functools.partial(_in_process, "robustness")  # the rest in-process
     # merge: re-measure one method, keep the other's rows (order: variation, then method)
     one = [*small[:-2], "only=[road]"]  # one variation re-measured: the others keep their place
     robustness("methods=[gap_follow]", "trials=3", "num_envs=3", "merge=true", *one)
-    res = json.loads(out.with_suffix(".json").read_text())
+    res = json.loads(at(".json").read_text())
     assert [(r["variation"], r["method"], r["rows"][0]["trials"]) for r in res[:4]] == [
         ("nominal", "gap_follow", 2),  # merged rows: the registry's method order
         ("nominal", "rr", 2),
@@ -276,7 +280,7 @@ def test_robustness_matrix_over_variations_with_merge(tmp_path):
     ]
     assert [r["variation"] for r in res[4:]] == ["offset", "offset"]  # no longer configured
     robustness("methods=[gap_follow]", "trials=3", "num_envs=3", "merge=true", *small)
-    res = json.loads(out.with_suffix(".json").read_text())
+    res = json.loads(at(".json").read_text())
     assert [(r["method"], r["rows"][0]["trials"]) for r in res[:2]] == [
         ("gap_follow", 3),
         ("rr", 2),
