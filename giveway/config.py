@@ -305,6 +305,10 @@ class CurriculumConfig:
     streak: int = 5
     window: int = 100
     window_rate: float = 0.8
+    # ours: which finished episodes the bootstrap and gap rules count. all (the SPEC's);
+    # nominal: only those `env.randomised_fraction` kept nominal, so extra randomised
+    # episodes, which the SPEC's task does not hold, do not stall the SPEC's rules on its own
+    count_episodes: str = "all"
     bootstrap: BootstrapConfig = field(default_factory=BootstrapConfig)
     gap: GapScheduleConfig = field(default_factory=GapScheduleConfig)
     randomisation: RandomisationScheduleConfig = field(default_factory=RandomisationScheduleConfig)

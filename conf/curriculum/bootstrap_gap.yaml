@@ -6,6 +6,7 @@ advance: window         # window (rate over the last window) | consecutive (the 
 streak: 5
 window: 100
 window_rate: 0.8
+count_episodes: all     # ours: nominal counts only the episodes env.randomised_fraction keeps nominal
 bootstrap:
   enabled: true
   k0: 400.0

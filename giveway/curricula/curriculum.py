@@ -24,6 +24,7 @@ from giveway.curricula.randomisation import RandomisationHook
 from giveway.curricula.slots import Slots
 
 SCOPES = ("per_env", "global")
+COUNTS = ("all", "nominal")
 NAMES = ("bootstrap_gap", "gap_only", "bootstrap_only", "end_to_end")
 PHASES = ("bootstrap", "gap", "target")
 
@@ -32,6 +33,10 @@ class Curriculum(Hook):
     def __init__(self, cfg: CurriculumConfig, slots: Slots) -> None:
         if cfg.scope not in SCOPES:
             raise ValueError(f"curriculum.scope: unknown scope {cfg.scope!r}; known: {SCOPES}")
+        if cfg.count_episodes not in COUNTS:
+            raise ValueError(
+                f"curriculum.count_episodes: unknown {cfg.count_episodes!r}; known: {COUNTS}"
+            )
         self.cfg, self.slots = cfg, slots
         self.units = slots.size if cfg.scope == "per_env" else 1
 
@@ -46,6 +51,7 @@ class Curriculum(Hook):
         )
         self.episodes: list[Episode] = []  # those of the last batch, for the loop's metrics
         self.total_episodes = 0
+        self.skipped = 0  # randomised episodes left out by count_episodes=nominal
 
     def unit(self, slot: int) -> int:
         return slot if self.units > 1 else 0
@@ -59,7 +65,12 @@ class Curriculum(Hook):
         """One finished episode: to the bootstrap while it runs, else to the gap curriculum,
         then to the randomisation curriculum."""
         u = self.unit(ep.slot)
-        if self.bootstrap.active[u]:
+        # count_episodes=nominal: a randomised episode (its share >= 0; -1 kept nominal, NaN
+        # not known) is left out of the bootstrap and gap rules, not of the randomisation's
+        skip = self.cfg.count_episodes == "nominal" and ep.randomisation >= 0.0
+        if skip and not self.gap.at_target[u]:
+            self.skipped += 1
+        elif self.bootstrap.active[u]:
             self.bootstrap.on_episode(u, ep)
         elif not self.gap.at_target[u]:
             self.gap.on_episode(u, ep)
@@ -90,6 +101,7 @@ class Curriculum(Hook):
             "curriculum/C_mean": float(c.mean()),
             "curriculum/C_max": float(c.max()),
             "curriculum/gap_stale": float(self.gap.stale),
+            "curriculum/skipped_randomised": float(self.skipped),
             "curriculum/phase_min": float(phase.min()),
             "curriculum/randomisation_mean": float(self.randomisation.scale.mean()),
             "curriculum/randomisation_stale": float(self.randomisation.stale),
@@ -108,6 +120,7 @@ class Curriculum(Hook):
             "gap": self.gap.state_dict(),
             "randomisation": self.randomisation.state_dict(),
             "total_episodes": self.total_episodes,
+            "skipped_randomised": self.skipped,
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
@@ -126,6 +139,7 @@ class Curriculum(Hook):
         self.gap.load_state_dict(state["gap"])
         # checkpoints from before it (no state) start it afresh, as runs that had it off do
         self.randomisation.load_state_dict(state.get("randomisation", {}))
+        self.skipped = int(state.get("skipped_randomised", 0))
         self.total_episodes = int(state.get("total_episodes", 0))
 
 

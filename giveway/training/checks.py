@@ -77,6 +77,11 @@ def check(cfg: TrainConfig) -> None:
         value = cfg.eval.every_batches if name.startswith("eval") else cfg.checkpoint_every
         if value < 1:
             raise ValueError(f"{name}={value}: must be >= 1 (batches)")
+    if cfg.curriculum.count_episodes == "nominal" and not e.randomised_fraction < 1.0:
+        raise ValueError(
+            "curriculum.count_episodes=nominal counts only the episodes env.randomised_fraction "
+            f"keeps nominal: it needs env.randomised_fraction < 1 (is {e.randomised_fraction})"
+        )
     gaps = gap_schedule(cfg.curriculum.gap) if cfg.curriculum.gap.enabled else []
     for width in gaps:  # the env checks env.gap_width; the curriculum visits these too
         try:

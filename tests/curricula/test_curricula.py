@@ -249,6 +249,31 @@ def test_randomisation_state_resumes_only_a_run_that_had_it_on():
     assert cur5.randomisation.scale.tolist() == [pytest.approx(0.6), 0.0]
 
 
+def test_count_episodes_nominal_leaves_the_randomised_ones_out_of_the_gap_rule():
+    """`curriculum.count_episodes=nominal`: randomised episodes (share >= 0) failing at the
+    narrow gap do not hold the gap curriculum back; the nominal ones (-1) step it, and the
+    count survives a checkpoint."""
+    cfg = CurriculumConfig(name="gap_only", advance="window", window=10, window_rate=0.8)
+    cfg.bootstrap.enabled = False
+    mixed = [ep(0, ok=i % 2 == 0, share=1.0 if i % 2 else -1.0) for i in range(20)]
+    every = Curriculum(cfg, slots(1))
+    feed(every, *mixed)  # half fail: 50 % < 80 %, no step
+    assert (
+        every.gap.gap[0] == pytest.approx(2.0) and every.log()["curriculum/skipped_randomised"] == 0
+    )
+    cfg.count_episodes = "nominal"
+    nominal = Curriculum(cfg, slots(1))
+    feed(nominal, *mixed)  # the 10 nominal ones all succeed
+    assert nominal.gap.gap[0] == pytest.approx(1.9)
+    assert nominal.log()["curriculum/skipped_randomised"] == 10.0
+    again = Curriculum(cfg, slots(1))
+    again.load_state_dict(nominal.state_dict())
+    assert again.skipped == 10
+    cfg.count_episodes = "randomised"
+    with pytest.raises(ValueError, match="curriculum.count_episodes"):
+        Curriculum(cfg, slots(1))
+
+
 def test_finished_episodes_in_finishing_order():
     e, t = 3, 4
     done = torch.zeros(e, t, 1, dtype=torch.bool)

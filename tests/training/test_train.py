@@ -309,6 +309,7 @@ def test_executed_action_is_mixed_but_ppo_stores_the_policys(tmp_path):
         (["algo.frames_per_batch=66"], "not a multiple of env.num_envs=4"),
         (["resume=/nonexistent/checkpoint.pt"], "checkpoint /nonexistent/checkpoint.pt not found"),
         (["curriculum.scope=galaxy"], "curriculum.scope"),
+        (["curriculum.count_episodes=nominal"], "needs env.randomised_fraction < 1"),
         (["+algo.learning_rate=1"], "config.algo.learning_rate"),
         (["algo.lr_schedule=cosine"], "algo.lr_schedule: unknown schedule 'cosine'"),
         (["algo.lr_schedule=kl_adaptive", "algo.lr_min=1e-2"], "kl_adaptive needs"),
