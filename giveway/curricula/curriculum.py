@@ -65,9 +65,9 @@ class Curriculum(Hook):
         """One finished episode: to the bootstrap while it runs, else to the gap curriculum,
         then to the randomisation curriculum."""
         u = self.unit(ep.slot)
-        # count_episodes=nominal: a randomised episode (its share >= 0; -1 kept nominal, NaN
-        # not known) is left out of the bootstrap and gap rules, not of the randomisation's
-        skip = self.cfg.count_episodes == "nominal" and ep.randomisation >= 0.0
+        # count_episodes=nominal: a randomised episode is left out of the bootstrap and gap
+        # rules, not of the randomisation's
+        skip = self.cfg.count_episodes == "nominal" and ep.randomised
         if skip and not self.gap.at_target[u]:
             self.skipped += 1
         elif self.bootstrap.active[u]:

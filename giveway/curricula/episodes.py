@@ -24,6 +24,12 @@ class Episode:
     # (NaN: not known)
     randomisation: float = math.nan
 
+    @property
+    def randomised(self) -> bool:
+        """Drawn with the env's randomisation (at any share); False for one kept nominal and
+        for one whose share is not known."""
+        return self.randomisation >= 0.0
+
 
 def finished_episodes(batch: TensorDictBase) -> list[Episode]:
     """Every episode ending in `batch` ([..., T]: leading dims are slots, last is time),

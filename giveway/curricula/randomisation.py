@@ -76,7 +76,7 @@ class RandomisationHook:
         # drawn at another share: before the last step (one kept nominal by
         # `env.randomised_fraction`, -1, is the same at any share and counts; NaN: not known,
         # counted)
-        if ep.randomisation >= 0.0 and abs(ep.randomisation - self.scale[unit]) > 1e-4:
+        if ep.randomised and abs(ep.randomisation - self.scale[unit]) > 1e-4:
             self.stale += 1
             return
         down = self.cfg.window_rate_down

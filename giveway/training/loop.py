@@ -130,10 +130,10 @@ def _batch_metrics(batch: Any, curriculum: Curriculum) -> dict[str, float]:
         )
         # with `env.randomised_fraction` < 1 both kinds run side by side: split, so a run
         # learning new geometry shows whether the nominal task holds
-        drew = [e.randomisation >= 0.0 for e in eps]  # -1: kept nominal (NaN: not known)
+        drew = [e.randomised for e in eps]
         if any(drew) and not all(drew):
             for kind, picked in (("randomised", True), ("nominal", False)):
-                part = [e for e, d in zip(eps, drew, strict=True) if d is picked]
+                part = [e for e in eps if e.randomised is picked]
                 out[f"train/goal_success_{kind}"] = 100.0 * np.mean(
                     [e.curriculum_success for e in part]
                 )
