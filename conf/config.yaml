@@ -35,6 +35,7 @@ reward:
   collision_scale: 300.0
   goal: 1000.0          # once, on arrival
   progress: 0.0         # optional shaping (an ablation, not the SPEC's main result): per metre of path progress
+  robot_collision: 0.0  # optional (an ablation, not the SPEC's main result): once, per driving robot, on a robot-robot collision
 
 hydra:
   output_subdir: null   # no .hydra folders; the run writes its own config.yaml

@@ -132,6 +132,11 @@ class RewardConfig:
     # optional shaping, off in the main result (SPEC section 4): this much per metre of
     # progress along the path to the goal via the gap's centre
     progress: float = 0.0
+    # optional, off in the main result (SPEC section 4): this much once, to each robot still
+    # driving, on the step of a robot-robot collision. The SPEC's collision ends the episode
+    # unpenalised, so where obstacle contact costs more than the goal is worth (collision_scale
+    # 300 on a hard layout) ending it early by a collision pays (results/probes, session 34)
+    robot_collision: float = 0.0
 
 
 def structured(schema: type[T], node: Any, where: str) -> T:

@@ -117,6 +117,10 @@ class GiveWayEnv(EnvBase):
         cfg = replace(cfg, **overrides) if overrides else cfg
         self.cfg = cfg
         self.reward_cfg = structured(RewardConfig, reward, "reward")
+        if self.reward_cfg.robot_collision < 0:
+            raise ValueError(
+                f"reward.robot_collision={self.reward_cfg.robot_collision}: a penalty, >= 0"
+            )
         self._validate(cfg)
         n, r = cfg.num_envs, cfg.num_robots
         super().__init__(device=device, batch_size=torch.Size([n]))
@@ -286,6 +290,7 @@ class GiveWayEnv(EnvBase):
         self.noisy = np.ones(n, dtype=bool)  # this episode has the profile's noise
         self.false_positive = np.zeros(n)
         self.gap = np.zeros((n, 2), dtype=np.float32)  # width, offset of each slot's scene
+        self.layout_index = np.zeros(n, dtype=np.int64)  # LAYOUTS index of each slot's scene
         # the randomisation share each slot's episode was drawn at: the `randomisation` slot
         # parameter at reset, or -1 where `env.randomised_fraction` kept it nominal
         self.share = np.ones(n, dtype=np.float32)
@@ -312,6 +317,9 @@ class GiveWayEnv(EnvBase):
             # the `randomisation` slot parameter this episode was drawn at (an episode outside
             # env.randomised_fraction drew none of it): the randomisation curriculum's record
             randomisation=Unbounded((n, 1)),
+            # the episode's layout, an index into LAYOUTS (0 tunnel, 1 road): with
+            # env.layout_mix, the training log splits its outcomes by layout
+            layout=Unbounded((n, 1), dtype=torch.int64),
             time=Unbounded((n, 1)),  # seconds since the episode began
             # control steps this episode's maps are late (the sensor's known delay: a robot's
             # map filter may compensate it, `model.map_fusion`)
@@ -442,6 +450,7 @@ class GiveWayEnv(EnvBase):
             self.mapper.draw_scene(e, scene, road_outer=8.0)
             self.scenes[e] = scene
             self.gap[e] = (scene.gap_width, scene.gap_offset)
+            self.layout_index[e] = LAYOUTS.index(scene.layout)
         poses, goals = draw_episode(
             rng,
             num_robots=self.num_robots,
@@ -515,13 +524,15 @@ class GiveWayEnv(EnvBase):
         step_delay = rc.delay * self.dt
         reward = -step_delay * driving - rc.collision_scale * step_delay * (touching & driving)
         reward = reward + rc.goal * arrived
+        collided = rr.any(axis=(1, 2))
+        if rc.robot_collision:  # optional (an ablation, not the SPEC's main result)
+            reward = reward - rc.robot_collision * (collided[:, None] & driving)
         if shaping:  # optional, an ablation of its own (SPEC section 4): path progress
             reward = reward + shaping * (before - self._path_length(pose)) * driving
         self.time_to_goal[arrived] = np.broadcast_to(time[:, None], arrived.shape)[arrived]
         self.reached |= arrived
         self.touching = touching
         self.contacted |= touching
-        collided = rr.any(axis=(1, 2))
         self.robot_collision |= collided
 
         still = ~self.reached
@@ -649,6 +660,7 @@ class GiveWayEnv(EnvBase):
                 "gap_width": t(self.gap[:, 0:1].copy()),
                 "gap_offset": t(self.gap[:, 1:2].copy()),
                 "randomisation": t(self.share[:, None].copy()),
+                "layout": t(self.layout_index[:, None].copy()),
                 "time": t((self.steps * self.dt)[:, None].astype(np.float32)),
                 "map_latency": t(self.noisy[:, None] * np.int64(self.cfg.noise.latency_steps)),
                 "robot_collision": t(self.robot_collision[:, None].copy()),

@@ -8,6 +8,7 @@ import torch
 from torchrl.envs.utils import check_env_specs
 
 from giveway.env import MIN_WALL, GiveWayEnv, make_slot_params
+from giveway.sim.geometry import LAYOUTS
 
 
 def act(env, td, actions):
@@ -320,6 +321,8 @@ def test_layout_mix_and_corridor_spread_draw_per_episode():
                 ix = int((-2.0 - env.mapper.x0) / env.mapper.res)
                 iy = int((scene.half_width + 0.1 - env.mapper.y0) / env.mapper.res)
                 assert env.mapper.bitmap[e, ix, iy] == 1
+                # and the info names it, for the training log's split by layout
+                assert LAYOUTS[int(td["info", "layout"][e])] == scene.layout
             out.append([(s.layout, round(s.corridor_width, 6)) for s in env.scenes])
         env.close()
         return out
@@ -677,6 +680,34 @@ def test_progress_shaping_telescopes_to_the_progress_made(quiet_env):
     end = float(shaped._path_length(shaped.world.pose)[0, 0])
     assert end < 0.5
     assert total[1] - total[0] == pytest.approx(10.0 * (start - end), rel=1e-4)
+
+
+def test_robot_collision_penalty_is_paid_once_by_the_driving_robots(quiet_env):
+    """reward.robot_collision (optional, 0 in the main result) is charged on the colliding
+    step only: the SPEC's own collision ends the episode without a penalty."""
+    import torch
+
+    def crash(penalty):
+        env = quiet_env(
+            num_envs=1, num_robots=2, gap_width=2.0, seed=0, reward={"robot_collision": penalty}
+        )
+        env.reset()
+        env.place(0, np.array([[-3.0, 1.0, -np.pi / 2], [-3.0, -1.0, np.pi / 2]]))
+        td = env.observation()
+        for _ in range(40):  # drive into each other
+            td["agents", "action"] = torch.tensor([[[0.75, 0.0], [0.75, 0.0]]])
+            out = env.step(td)["next"]
+            if bool(out["done"].all()):
+                return out
+            td = out
+        raise AssertionError("no collision")
+
+    plain, charged = crash(0.0), crash(500.0)
+    assert bool(plain["info", "robot_collision"].all())
+    diff = plain["agents", "reward"] - charged["agents", "reward"]
+    assert torch.allclose(diff, torch.full_like(diff, 500.0))
+    with pytest.raises(ValueError, match="reward.robot_collision"):
+        quiet_env(num_envs=1, reward={"robot_collision": -1.0})
 
 
 def test_raster_resolution_reaches_the_mapper():

@@ -8,6 +8,8 @@ from dataclasses import dataclass
 import torch
 from tensordict import TensorDictBase
 
+from giveway.sim.geometry import LAYOUTS
+
 
 @dataclass(frozen=True)
 class Episode:
@@ -23,6 +25,7 @@ class Episode:
     # the randomisation share it was drawn at; -1: kept nominal by `env.randomised_fraction`
     # (NaN: not known)
     randomisation: float = math.nan
+    layout: str = ""  # its layout ("tunnel", "road"; empty: not known)
 
     @property
     def randomised(self) -> bool:
@@ -49,9 +52,12 @@ def finished_episodes(batch: TensorDictBase) -> list[Episode]:
     contact, success = pick(("info", "obstacle_contact")), pick(("info", "success"))
     trunc, secs = pick(("truncated",)), pick(("info", "time"))
     gaps, shares = pick(("info", "gap_width")), pick(("info", "randomisation"))
+    layouts = [LAYOUTS[i] for i in pick(("info", "layout"))]
     return [
-        Episode(int(s), int(t), bool(r and not c), bool(ok), bool(c), bool(o), bool(tr), sec, g, a)
-        for s, t, r, c, o, ok, tr, sec, g, a in zip(
+        Episode(
+            int(s), int(t), bool(r and not c), bool(ok), bool(c), bool(o), bool(tr), sec, g, a, lay
+        )
+        for s, t, r, c, o, ok, tr, sec, g, a, lay in zip(
             slot.tolist(),
             step.tolist(),
             reached,
@@ -62,6 +68,7 @@ def finished_episodes(batch: TensorDictBase) -> list[Episode]:
             secs,
             gaps,
             shares,
+            layouts,
             strict=True,
         )
     ]

@@ -128,12 +128,19 @@ def _batch_metrics(batch: Any, curriculum: Curriculum) -> dict[str, float]:
         out["train/stuck"] = 100.0 * np.mean(
             [not (e.curriculum_success or e.robot_collision or e.timeout) for e in eps]
         )
-        # with `env.randomised_fraction` < 1 both kinds run side by side: split, so a run
-        # learning new geometry shows whether the nominal task holds
-        drew = [e.randomised for e in eps]
-        if any(drew) and not all(drew):
-            for kind, picked in (("randomised", True), ("nominal", False)):
-                part = [e for e in eps if e.randomised is picked]
+        # with `env.randomised_fraction` < 1 or `env.layout_mix` several kinds of episode run
+        # side by side: split, so a run learning new geometry shows what it has learned and
+        # whether the nominal task holds
+        by_draw, by_layout = (
+            (lambda e: "randomised" if e.randomised else "nominal"),
+            (lambda e: e.layout or "unknown"),
+        )
+        for kind_of in (by_draw, by_layout):
+            kinds = [kind_of(e) for e in eps]
+            if len(set(kinds)) < 2:
+                continue
+            for kind in sorted(set(kinds)):
+                part = [e for e, k in zip(eps, kinds, strict=True) if k == kind]
                 out[f"train/goal_success_{kind}"] = 100.0 * np.mean(
                     [e.curriculum_success for e in part]
                 )

@@ -287,6 +287,8 @@ def test_finished_episodes_in_finishing_order():
     info["time"] = torch.full((e, t, 1), 7.5)
     info["gap_width"] = torch.full((e, t, 1), 1.3)
     info["randomisation"] = torch.full((e, t, 1), 0.25)
+    info["layout"] = torch.zeros(e, t, 1, dtype=torch.int64)
+    info["layout"][2] = 1  # slot 2 drives the road
     batch = TensorDict(
         {"next": {"done": done, "truncated": done & False, "info": info}}, batch_size=[e, t]
     )
@@ -295,6 +297,7 @@ def test_finished_episodes_in_finishing_order():
     assert [x.curriculum_success for x in eps] == [True, False, False]
     assert eps[1].robot_collision and eps[0].success and eps[0].seconds == 7.5
     assert eps[0].gap_width == pytest.approx(1.3) and eps[0].randomisation == 0.25
+    assert [x.layout for x in eps] == ["tunnel", "road", "tunnel"]
 
 
 @pytest.mark.parametrize("skip", [False, True])

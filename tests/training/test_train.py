@@ -227,14 +227,16 @@ def test_resume_can_restart_the_curriculum_under_new_randomisation(tmp_path):
     assert gaps[:4] == [0.85] * 4 and gaps[4] > 0.85  # restarted from curriculum.gap.start
 
 
-def test_training_success_is_split_into_randomised_and_nominal_episodes():
-    """With `env.randomised_fraction` < 1 the log says how each kind of episode does, so a
-    run learning new geometry shows whether the nominal task holds."""
+def test_training_success_is_split_by_kind_and_layout_of_episode():
+    """With `env.randomised_fraction` < 1 (or `env.layout_mix`) the log says how each kind
+    (layout) of episode does, so a run learning new geometry shows whether it learns it and
+    whether the nominal task holds."""
 
-    def metrics(shares):
+    def metrics(shares, layouts=None):
+        layouts = layouts or ["tunnel"] * len(shares)
         eps = [
-            Episode(i, 0, ok, ok, not ok, False, False, 10.0, 0.85, share)
-            for i, (ok, share) in enumerate(shares)
+            Episode(i, 0, ok, ok, not ok, False, False, 10.0, 0.85, share, layout)
+            for i, ((ok, share), layout) in enumerate(zip(shares, layouts, strict=True))
         ]
         n = len(eps)
         batch = TensorDict(
@@ -258,6 +260,11 @@ def test_training_success_is_split_into_randomised_and_nominal_episodes():
     # one kind only (every episode randomised, the default, or none known): no split
     for shares in ([(True, 1.0), (False, 1.0)], [(True, float("nan"))]):
         assert not any(k.endswith("_nominal") for k in metrics(shares))
+    # `env.layout_mix`: also split by layout (the road reached once in two, the tunnel never)
+    out = metrics([(True, 1.0), (False, 1.0), (False, -1.0)], ["road", "road", "tunnel"])
+    assert out["train/goal_success_road"] == 50.0 and out["train/goal_success_tunnel"] == 0.0
+    assert out["train/robot_collision_road"] == 50.0
+    assert not any(k.endswith("_tunnel") for k in metrics([(True, 1.0)] * 2))
 
 
 def test_the_periodic_evaluation_is_the_nominal_task():
