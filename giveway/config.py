@@ -301,6 +301,23 @@ class RandomisationScheduleConfig:
 
 
 @dataclass
+class RandomisedBootstrapConfig:
+    """Our addition, off by default: MA_bootstrap again, for the randomised episodes alone.
+
+    A randomised episode of one of `layouts` executes clip(a_policy + w · a_prior) with
+    w = max(the SPEC's k, this k) / bootstrap.k0; this k starts at `k` and decays by
+    bootstrap.decay each time the curriculum's rule fires on those episodes (the SPEC's
+    curriculum success), to 0 below bootstrap.k_min. A run that has learned the nominal task
+    can so be shown a layout it fails (the road: the scripted prior passes it) without
+    touching the SPEC's curricula on the nominal episodes."""
+
+    enabled: bool = False
+    k: float = 400.0  # the start, in bootstrap.k0's units (400: the prior's full action)
+    layouts: list[str] = field(default_factory=list)  # empty: every layout
+    window_rate: float | None = None  # the window rule's rate here (None: window_rate)
+
+
+@dataclass
 class CurriculumConfig:
     """The MA_bootstrap and gap curricula (SPEC section 5, `conf/curriculum/`)."""
 
@@ -317,6 +334,9 @@ class CurriculumConfig:
     bootstrap: BootstrapConfig = field(default_factory=BootstrapConfig)
     gap: GapScheduleConfig = field(default_factory=GapScheduleConfig)
     randomisation: RandomisationScheduleConfig = field(default_factory=RandomisationScheduleConfig)
+    randomised_bootstrap: RandomisedBootstrapConfig = field(
+        default_factory=RandomisedBootstrapConfig
+    )
 
 
 @dataclass

@@ -47,6 +47,10 @@ MIN_WALL = 0.05  # m: the thinnest gap wall (`env.wall_thickness` and its spread
 END_WALLS = ("fixed", "follow")
 WALL_DRAWS = ("both", "thicker")  # `env.wall_thickness_draw`: +-spread, or + only
 
+# the slot parameter of each layout's randomised-episode bootstrap weight
+# (`curriculum.randomised_bootstrap`)
+RANDOMISED_BOOTSTRAP = {layout: f"randomised_bootstrap_{layout}" for layout in LAYOUTS}
+
 
 def _spread(rng: np.random.Generator, centre: float, spread: float) -> float:
     """centre + uniform(-spread, spread); a zero spread draws nothing, so seeds keep their
@@ -74,6 +78,12 @@ def make_slot_params(num_envs: int, cfg: EnvConfig) -> TensorDict:
             # the share of the training randomisation's spreads an episode draws (1: all of
             # them); the randomisation curriculum raises it from 0
             "randomisation": torch.ones(num_envs, dtype=torch.float64),
+            # the prior's weight in a randomised episode of each layout (ours, the randomised
+            # episodes' bootstrap; 0: off): max(this, bootstrap_weight) applies there
+            **{
+                name: torch.zeros(num_envs, dtype=torch.float64)
+                for name in RANDOMISED_BOOTSTRAP.values()
+            },
         },
         batch_size=[num_envs],
     )
@@ -501,7 +511,7 @@ class GiveWayEnv(EnvBase):
         action = tensordict.get(("agents", "action")).detach().cpu().numpy().astype(np.float64)
         if not np.isfinite(action).all():
             raise ValueError("('agents', 'action') holds non-finite values (NaN or inf)")
-        mix = self.slot_params["bootstrap_weight"].numpy()
+        mix = self._prior_weight()
         if (mix > 0).any():  # MA_bootstrap: the prior's share is part of the dynamics
             prior = self.prior.act(self.world.pose, self.goal, self.gap, self.reached)
             action = action + mix[:, None, None] * prior
@@ -541,6 +551,19 @@ class GiveWayEnv(EnvBase):
         truncated = (self.steps >= self.max_steps) & ~terminated
         self._observe(np.arange(self.num_envs), reset=False)
         return self._output(terminated, truncated, rewards=reward)
+
+    def _prior_weight(self) -> np.ndarray:
+        """Per slot, the prior's weight in the executed action: the SPEC's bootstrap weight,
+        or in an episode drawn randomised its layout's randomised-bootstrap weight if that is
+        larger."""
+        mix = self.slot_params["bootstrap_weight"].numpy()
+        per_layout = np.stack(
+            [self.slot_params[RANDOMISED_BOOTSTRAP[name]].numpy() for name in LAYOUTS], axis=1
+        )
+        if not per_layout.any():
+            return mix
+        extra = per_layout[np.arange(self.num_envs), self.layout_index] * (self.share >= 0)
+        return np.maximum(mix, extra)
 
     def _path_length(self, pose: np.ndarray) -> np.ndarray:
         """Length [E, R] of the path to the goal via the gap's centre while before the wall:
@@ -640,7 +663,7 @@ class GiveWayEnv(EnvBase):
         if rewards is not None:
             agents["reward"] = t(rewards[..., None].astype(np.float32))
         if self.cfg.prior_weight_obs:
-            weight = self.slot_params["bootstrap_weight"].to(torch.float32)
+            weight = torch.from_numpy(self._prior_weight().astype(np.float32))
             agents["prior_weight"] = weight[:, None, None].expand(n, r, 1).clone()
         if self.cfg.privileged_info:
             agents["info"] = {

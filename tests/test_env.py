@@ -747,3 +747,32 @@ def test_randomised_gap_width_widens_only_the_randomised_episodes():
     np.testing.assert_array_equal(widths, run()[0])  # the same seed, the same gaps
     # never narrower than the slot's gap: [0.5, 0.7] below the 0.85 m gap leaves it as is
     assert np.isclose(run(wide=(0.5, 0.7))[0], 0.85).all()
+
+
+def test_randomised_bootstrap_weight_mixes_the_prior_into_randomised_episodes_of_its_layout():
+    """The `randomised_bootstrap_<layout>` slot parameters: the prior's weight in an episode
+    drawn randomised of that layout (the larger of it and `bootstrap_weight`), nothing in a
+    nominal episode or one of another layout; the critic's `prior_weight` shows the same."""
+    env = GiveWayEnv(
+        num_envs=8,
+        num_robots=2,
+        seed=3,
+        layout_mix=["tunnel", "road"],
+        randomised_fraction=0.5,
+        prior_weight_obs=True,
+    )
+    env.set_slot_params(randomised_bootstrap_road=0.5)
+    td = env.reset()
+    randomised = td["info", "randomisation"][:, 0].numpy() >= 0
+    road = td["info", "layout"][:, 0].numpy() == LAYOUTS.index("road")
+    expected = np.where(randomised & road, 0.5, 0.0)
+    assert (randomised & road).any() and (~(randomised & road)).any()
+    assert np.allclose(td["agents", "prior_weight"][:, :, 0].numpy(), expected[:, None])
+    td["agents", "action"] = torch.zeros(8, 2, 2)
+    nxt = env.step(td)["next"]
+    moved = (nxt["agents", "info", "velocity"][..., 0].abs() > 1e-3).any(-1).numpy()
+    assert (moved == (expected > 0)).all()  # a zero policy action moves only where mixed
+    env.set_slot_params(bootstrap_weight=0.8)  # the SPEC's weight, larger: everywhere
+    nxt["agents", "action"] = torch.zeros(8, 2, 2)
+    assert np.allclose(env.step(nxt)["next", "agents", "prior_weight"], 0.8)
+    env.close()

@@ -26,3 +26,8 @@ randomisation:          # ours, off: at the target gap, the share of env.*_sprea
   step: 0.1
   window_rate: null      # the window rule's rate here (null: window_rate above)
   window_rate_down: null # a full window at or below this rate steps back down (null: never)
+randomised_bootstrap:   # ours, off: the prior mixed in again, in the randomised episodes of
+  enabled: false        # `layouts` only, k decaying by the bootstrap's rule on those episodes
+  k: 400.0              # the start, in bootstrap.k0's units
+  layouts: []           # empty: every layout (e.g. [road])
+  window_rate: null     # the window rule's rate here (null: window_rate above)

@@ -1,7 +1,8 @@
 """The curricula as one collector hook: every finished episode goes, in the order it
 finished, to its unit's bootstrap hook while that bootstrap runs, else to its gap hook, so a
 unit whose bootstrap ends on an episode starts its gap curriculum with the next one; at the
-target gap, to the randomisation curriculum (ours, off by default).
+target gap, to the randomisation curriculum (ours, off by default); a randomised episode
+also to the randomised episodes' bootstrap (ours, off by default).
 
 Ablations (`conf/curriculum/`): `bootstrap_gap` (both), `gap_only`, `bootstrap_only` (gap
 fixed at the target), `end_to_end` (neither).
@@ -21,6 +22,7 @@ from giveway.curricula.episodes import Episode, finished_episodes
 from giveway.curricula.gap import GapHook
 from giveway.curricula.hooks import Hook
 from giveway.curricula.randomisation import RandomisationHook
+from giveway.curricula.randomised_bootstrap import RandomisedBootstrapHook
 from giveway.curricula.slots import Slots
 
 SCOPES = ("per_env", "global")
@@ -49,6 +51,10 @@ class Curriculum(Hook):
         self.randomisation = RandomisationHook(
             cfg.randomisation, slots, self.units, counter(cfg.randomisation.window_rate)
         )
+        rb = cfg.randomised_bootstrap
+        self.randomised_bootstrap = RandomisedBootstrapHook(
+            rb, cfg.bootstrap, slots, self.units, counter(rb.window_rate)
+        )
         self.episodes: list[Episode] = []  # those of the last batch, for the loop's metrics
         self.total_episodes = 0
         self.skipped = 0  # randomised episodes left out by count_episodes=nominal
@@ -63,8 +69,9 @@ class Curriculum(Hook):
 
     def on_episode(self, ep: Episode) -> None:
         """One finished episode: to the bootstrap while it runs, else to the gap curriculum,
-        then to the randomisation curriculum."""
+        then to the randomisation curriculum; a randomised one also to its own bootstrap."""
         u = self.unit(ep.slot)
+        self.randomised_bootstrap.on_episode(u, ep)
         # count_episodes=nominal: a randomised episode is left out of the bootstrap and gap
         # rules, not of the randomisation's
         skip = self.cfg.count_episodes == "nominal" and ep.randomised
@@ -106,6 +113,7 @@ class Curriculum(Hook):
             "curriculum/randomisation_mean": float(self.randomisation.scale.mean()),
             "curriculum/randomisation_stale": float(self.randomisation.stale),
             "curriculum/phase_mean": float(phase.mean()),
+            "curriculum/randomised_k_mean": float(self.randomised_bootstrap.k.mean()),
         }
         for i, name in enumerate(PHASES):
             out[f"curriculum/share_{name}"] = float((phase == i).mean())
@@ -119,6 +127,7 @@ class Curriculum(Hook):
             "bootstrap": self.bootstrap.state_dict(),
             "gap": self.gap.state_dict(),
             "randomisation": self.randomisation.state_dict(),
+            "randomised_bootstrap": self.randomised_bootstrap.state_dict(),
             "total_episodes": self.total_episodes,
             "skipped_randomised": self.skipped,
         }
@@ -139,6 +148,7 @@ class Curriculum(Hook):
         self.gap.load_state_dict(state["gap"])
         # checkpoints from before it (no state) start it afresh, as runs that had it off do
         self.randomisation.load_state_dict(state.get("randomisation", {}))
+        self.randomised_bootstrap.load_state_dict(state.get("randomised_bootstrap", {}))
         self.skipped = int(state.get("skipped_randomised", 0))
         self.total_episodes = int(state.get("total_episodes", 0))
 

@@ -317,3 +317,48 @@ def test_episodes_drawn_at_the_wider_gap_count_at_the_new_one_unless_skipped(ski
     feed(cur, *[ep(0, gap=1.9) for _ in range(5)])
     assert cur.gap.gap[0] == pytest.approx(1.8)
     assert cur.log()["curriculum/gap_stale"] == 5.0
+
+
+def test_randomised_bootstrap_decays_on_its_layouts_randomised_episodes_only():
+    """`curriculum.randomised_bootstrap` (ours): off, no weight; on, k starts at `k` in the
+    slots' `randomised_bootstrap_<layout>` of its layouts only, and decays by the bootstrap's
+    0.75 each time the rule fires on randomised episodes of those layouts, to 0 below k_min;
+    nominal episodes and other layouts leave it alone; its state survives a checkpoint."""
+    off = slots(2)
+    Curriculum(CurriculumConfig(), off)
+    assert not off.get("randomised_bootstrap_road").any()
+
+    cfg = CurriculumConfig(scope="global", advance="consecutive", streak=5)
+    cfg.randomised_bootstrap.enabled = True
+    cfg.randomised_bootstrap.layouts = ["road"]
+    cfg.randomised_bootstrap.k = 2.0
+    s = slots(2)
+    cur = Curriculum(cfg, s)
+    assert np.allclose(s.get("randomised_bootstrap_road"), 2.0 / 400)
+    assert not s.get("randomised_bootstrap_tunnel").any()
+
+    def road(ok=True, share=1.0, layout="road"):
+        return Episode(0, 0, ok, ok, not ok, False, False, 10.0, 2.0, share, layout)
+
+    feed(cur, *[road(share=-1.0) for _ in range(5)], *[road(layout="tunnel") for _ in range(5)])
+    assert cur.randomised_bootstrap.k.tolist() == [2.0]  # nominal, or not its layout
+    assert cur.bootstrap.k.tolist() == [225.0]  # the SPEC's bootstrap: two streaks, as before
+    feed(cur, *[road() for _ in range(4)], road(ok=False), *[road() for _ in range(5)])
+    assert cur.randomised_bootstrap.k.tolist() == [1.5]  # one streak of five
+    assert np.allclose(s.get("randomised_bootstrap_road"), 1.5 / 400)
+    assert cur.log()["curriculum/randomised_k_mean"] == 1.5
+
+    state = cur.state_dict()
+    s2 = slots(2)
+    cur2 = Curriculum(cfg, s2)
+    cur2.load_state_dict(state)
+    assert cur2.randomised_bootstrap.k.tolist() == [1.5]
+    assert np.allclose(s2.get("randomised_bootstrap_road"), 1.5 / 400)
+
+    feed(cur, *[road() for _ in range(5)])  # 1.125, then 0.84 < k_min: off
+    feed(cur, *[road() for _ in range(5)])
+    assert cur.randomised_bootstrap.k.tolist() == [0.0]
+    assert not s.get("randomised_bootstrap_road").any()
+    cfg.randomised_bootstrap.layouts = ["maze"]
+    with pytest.raises(ValueError, match="randomised_bootstrap.layouts"):
+        Curriculum(cfg, slots(2))

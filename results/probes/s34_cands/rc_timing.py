@@ -2,7 +2,8 @@
 touching an obstacle in the second before? 24 stochastic episodes (as in training) at 1.5 m,
 8 slots, env seed 11, one torch thread.
 
-    python results/probes/s34_cands/rc_timing.py CHECKPOINT "road:{}" "tunnel:dict(tunnel_width=3.0)"
+    python results/probes/s34_cands/rc_timing.py CHECKPOINT "road:{}" \
+        "tunnel:dict(tunnel_width=3.0)"
 """
 
 import sys
