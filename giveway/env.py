@@ -701,7 +701,7 @@ class GiveWayEnv(EnvBase):
     def set_slot_params(self, slots: Any = slice(None), **values: float) -> None:
         """Write per-slot parameters: ``gap_width``, ``gap_offset``, ``dropout``,
         ``false_positive`` and ``randomisation`` (in [0, 1]) apply at each slot's next reset,
-        ``bootstrap_weight`` from the next step."""
+        ``bootstrap_weight`` and ``randomised_bootstrap_<layout>`` from the next step."""
         unknown = set(values) - set(self.slot_params.keys())
         if unknown:
             raise KeyError(
