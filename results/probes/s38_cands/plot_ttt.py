@@ -18,6 +18,7 @@ RUNS = {
     "default, seed 0 (collision_scale 300)": "s38_default_s0.csv",
     "branch at 0.85 m: 1000": "s38_c1000_at_0.85.csv",
     "branch at the gap curriculum's start: 1000": "s38_c1000_from_2.0.csv",
+    "1000 to 0.85 m, then 300": "s38_c1000_to_0.85.csv",
 }
 
 
