@@ -23,23 +23,20 @@ RUNS = {
 
 
 def main() -> None:
-    fig, (ax_e, ax_c) = plt.subplots(1, 2, figsize=(11, 4), sharex=True)
+    fig, (ax_e, ax_t) = plt.subplots(1, 2, figsize=(11, 4), sharex=True)
     for label, name in RUNS.items():
-        path = HERE.parent / name
-        if not path.exists():
-            continue
-        t = read_csv(path)
+        t = read_csv(HERE.parent / name)  # all four are committed: a missing one is an error
         f = t["frames"] / 1e6
         e = t["eval/success"]
         ok = np.isfinite(e)
         ax_e.plot(f[ok], e[ok], label=label, lw=1.2)
-        oc = t["train/timeout"]
-        k = np.isfinite(oc)
-        smooth = np.convolve(oc[k], np.ones(15) / 15, mode="same")
-        ax_c.plot(f[k], smooth, lw=1.2)
+        timeout = t["train/timeout"]
+        k = np.isfinite(timeout)
+        mean = np.convolve(timeout[k], np.ones(15) / 15, mode="valid")  # trailing, unpadded
+        ax_t.plot(f[k][14:], mean, lw=1.2)
     ax_e.axhline(95, color="k", ls=":", lw=0.8)
     ax_e.set(xlabel="env-steps (M)", ylabel="periodic evaluation at 0.85 m (%)", ylim=(0, 100))
-    ax_c.set(xlabel="env-steps (M)", ylabel="training episodes timed out (%, 15-batch mean)")
+    ax_t.set(xlabel="env-steps (M)", ylabel="training episodes timed out (%, last 15 batches)")
     ax_e.legend(fontsize=8, loc="upper left")
     fig.tight_layout()
     fig.savefig(HERE / "s38_ttt.png", dpi=110)
