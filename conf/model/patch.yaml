@@ -1,6 +1,8 @@
 # 8 x 8 patch embedding (10 x 10 x 32) to 64 map features, 256 x 256 MLP heads.
 encoder: patch
 map_features: 64
+patch_channels: 32       # features per 8 x 8 patch (the encoder is most of an update's arithmetic)
+encoder_dtype: float32   # float32 | bfloat16: the encoder under torch.autocast (~2x where the CPU has native bf16)
 hidden: [256, 256]
 init_scale: 0.3
 tanh_loc: true           # bound the TanhNormal's pre-squash mean

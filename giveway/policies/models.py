@@ -30,6 +30,7 @@ from giveway.config import ModelConfig
 # Fixed input scaling of the state [w, v, roll, pitch, goal x, goal y]: unit-ish ranges.
 STATE_SCALE = torch.tensor([1 / 0.75, 1 / 0.75, 1.0, 1.0, 1 / 5.0, 1 / 5.0])
 ENCODERS = ("patch", "conv")
+ENCODER_DTYPES = {"float32": torch.float32, "bfloat16": torch.bfloat16}
 DISTRIBUTIONS = ("tanh_normal", "normal")
 
 
@@ -80,16 +81,31 @@ class OccupancyEncoder(nn.Module):
     [..., features] float."""
 
     def __init__(
-        self, kind: str = "patch", features: int = 64, map_size: int = 80, frames: int = 1
+        self,
+        kind: str = "patch",
+        features: int = 64,
+        map_size: int = 80,
+        frames: int = 1,
+        patch_channels: int = 32,
+        dtype: str = "float32",
     ) -> None:
         super().__init__()
         if kind not in ENCODERS:
             raise ValueError(f"model.encoder: unknown encoder {kind!r}; known: {list(ENCODERS)}")
         if frames < 1:
             raise ValueError(f"model.map_history must be >= 1, got {frames}")
+        if dtype not in ENCODER_DTYPES:
+            raise ValueError(
+                f"model.encoder_dtype: unknown {dtype!r}; known: {list(ENCODER_DTYPES)}"
+            )
+        self.dtype = ENCODER_DTYPES[dtype]
+        if patch_channels < 1:
+            raise ValueError(f"model.patch_channels must be >= 1, got {patch_channels}")
         self.frames = frames
         if kind == "patch":
-            self.body: nn.Module = PatchEmbedding(map_size=map_size, frames=frames)
+            self.body: nn.Module = PatchEmbedding(
+                channels=patch_channels, map_size=map_size, frames=frames
+            )
         else:
             self.body = ConvStack(map_size, frames=frames)
         self.head = nn.Sequential(nn.Linear(self.body.out_features, features), nn.ReLU())
@@ -98,7 +114,11 @@ class OccupancyEncoder(nn.Module):
         map_dims = 2 if self.frames == 1 else 3  # one map, or a window of maps
         lead = occupancy.shape[:-map_dims]
         x = occupancy.reshape(-1, self.frames, *occupancy.shape[-2:])
-        return self.head(self.body(x)).reshape(*lead, -1)
+        if self.dtype == torch.float32:
+            return self.head(self.body(x)).reshape(*lead, -1)
+        with torch.autocast(x.device.type, dtype=self.dtype):
+            y = self.head(self.body(x))
+        return y.float().reshape(*lead, -1)
 
 
 def state_inputs(cfg: ModelConfig) -> int:
@@ -117,7 +137,13 @@ class AgentFeatures(nn.Module):
 
     def __init__(self, cfg: ModelConfig) -> None:
         super().__init__()
-        self.encoder = OccupancyEncoder(cfg.encoder, cfg.map_features, frames=cfg.map_history)
+        self.encoder = OccupancyEncoder(
+            cfg.encoder,
+            cfg.map_features,
+            frames=cfg.map_history,
+            patch_channels=cfg.patch_channels,
+            dtype=cfg.encoder_dtype,
+        )
         self.goal_polar = cfg.goal_polar
         self.register_buffer("scale", STATE_SCALE.clone())
 

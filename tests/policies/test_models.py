@@ -12,6 +12,36 @@ def test_encoders_map_80x80_to_64_features():
         assert OccupancyEncoder(kind)(occ).shape == (5, 2, 64)
 
 
+def test_bfloat16_encoder_matches_float32_closely_and_trains():
+    """The autocast encoder computes the same features to bf16's precision, in float32 out,
+    and its weights (float32, cast per call) get gradients."""
+    occ = (torch.rand(64, 80, 80) < 0.1).to(torch.uint8)
+    torch.manual_seed(0)
+    fp32 = OccupancyEncoder("patch")
+    bf16 = OccupancyEncoder("patch", dtype="bfloat16")
+    bf16.load_state_dict(fp32.state_dict())
+    a, b = fp32(occ), bf16(occ)
+    assert b.dtype == torch.float32 and b.shape == a.shape
+    assert torch.allclose(a, b, atol=0.02 * float(a.detach().abs().max()))
+    b.sum().backward()
+    assert all(p.grad is not None and p.grad.dtype == torch.float32 for p in bf16.parameters())
+
+
+def test_encoder_rejects_bad_dtype_and_channels():
+    import pytest
+
+    with pytest.raises(ValueError, match="encoder_dtype"):
+        OccupancyEncoder(dtype="float16x")
+    with pytest.raises(ValueError, match="patch_channels"):
+        OccupancyEncoder(patch_channels=0)
+
+
+def test_patch_channels_sets_the_embedding_width():
+    enc = OccupancyEncoder("patch", patch_channels=16)
+    assert enc.body.embed.out_features == 16 and enc.head[0].in_features == 100 * 16
+    assert enc((torch.rand(3, 80, 80) < 0.1).to(torch.uint8)).shape == (3, 64)
+
+
 def test_actor_is_decentralised_and_bounded_critic_centralised():
     env = GiveWayEnv(num_envs=3, num_robots=2, seed=0)
     actor = make_actor(ModelConfig(), env.full_action_spec, 2)
