@@ -40,6 +40,13 @@ COLUMNS: tuple[str, ...] = (
     "train/entropy",
     "train/kl_approx",
 )
+# Logged per kind of episode when a run mixes them (`_batch_metrics`: nominal / randomised
+# with `env.randomised_fraction`, tunnel / road with `env.layout_mix`), as f"{base}_{kind}".
+SPLIT_BASES: tuple[str, ...] = (
+    "train/goal_success",
+    "train/success",
+    "train/robot_collision",
+)
 DIGITS = 5  # significant digits in exported files: plenty for curves, keeps files small
 
 
@@ -129,12 +136,28 @@ def _fmt(value: float) -> str:
     return "" if not math.isfinite(value) else f"{value:.{DIGITS}g}"
 
 
-def export_run(run_dir: RunDirs, out_csv: str | Path, columns: Sequence[str] = COLUMNS) -> Path:
-    """Write `columns` of `load_run(run_dir)` (one dir or a chain) as one CSV with a header;
-    a column the run did not log stays empty, values keep DIGITS significant digits (frames
-    exact). Rows where none of the chosen columns was logged are dropped."""
+def split_columns(table: dict[str, np.ndarray]) -> list[str]:
+    """The per-kind columns (`SPLIT_BASES` + "_nominal", "_road", ...) a run logged, sorted by
+    base then kind; empty for a run of one kind of episode."""
+    return [
+        name
+        for base in SPLIT_BASES
+        for name in sorted(table)
+        if name.startswith(base + "_") and "_" not in name[len(base) + 1 :]
+    ]
+
+
+def export_run(
+    run_dir: RunDirs, out_csv: str | Path, columns: Sequence[str] = COLUMNS, splits: bool = True
+) -> Path:
+    """Write `columns` of `load_run(run_dir)` (one dir or a chain) as one CSV with a header,
+    followed (`splits`) by the per-kind columns the run logged (`split_columns`); a column the
+    run did not log stays empty, values keep DIGITS significant digits (frames exact). Rows
+    where none of the chosen columns was logged are dropped."""
     table = load_run(run_dir)
     columns = list(columns)
+    if splits:
+        columns += [c for c in split_columns(table) if c not in columns]
     if "frames" not in columns:
         columns.insert(0, "frames")
     n = len(table["frames"])
@@ -179,62 +202,122 @@ _SHARES = (
 )
 
 
+def _logged(table: dict[str, np.ndarray], key: str, inside: np.ndarray) -> np.ndarray:
+    col = table.get(key, np.full(len(table["frames"]), np.nan))[inside]
+    return col[np.isfinite(col)]
+
+
+def _stat(values: np.ndarray, how: Callable[[np.ndarray], Any]) -> float:
+    return float(how(values)) if values.size else math.nan
+
+
 def stretches(table: dict[str, np.ndarray], every: int) -> list[dict[str, float]]:
     """`load_run`'s table cut into stretches of `every` env-steps: per stretch its last
     logged env-step ("upto"), the gap, k and minutes at its last logged batch, the mean of
-    each training share, and the mean and best periodic evaluation (NaN where none fell
-    inside)."""
+    each training share (the per-kind ones too, `split_columns`), and the mean and best
+    periodic evaluation (NaN where none fell inside)."""
     if every <= 0:
         raise ValueError(f"every must be a positive number of env-steps, not {every}")
     frames = table["frames"]
-
-    def logged(key: str, inside: np.ndarray) -> np.ndarray:
-        col = table.get(key, np.full(len(frames), np.nan))[inside]
-        return col[np.isfinite(col)]
-
-    def stat(values: np.ndarray, how: Callable[[np.ndarray], Any]) -> float:
-        return float(how(values)) if values.size else math.nan
-
+    shares = [*_SHARES, *split_columns(table)]
     rows = []
     for start in range(0, int(frames.max(initial=0)), every):
         inside = (frames > start) & (frames <= start + every)
         if not inside.any():
             continue
-        ev = logged("eval/success", inside)
+        ev = _logged(table, "eval/success", inside)
         rows.append(
             {
                 "from": float(start),
                 "upto": float(frames[inside][-1]),
-                "gap": stat(logged("curriculum/gap_mean", inside), lambda v: v[-1]),
-                "k": stat(logged("curriculum/k_mean", inside), lambda v: v[-1]),
-                "minutes": stat(logged("time/minutes", inside), lambda v: v[-1]),
-                **{key: stat(logged(key, inside), np.mean) for key in _SHARES},
-                "eval_mean": stat(ev, np.mean),
-                "eval_best": stat(ev, np.max),
+                "gap": _stat(_logged(table, "curriculum/gap_mean", inside), lambda v: v[-1]),
+                "k": _stat(_logged(table, "curriculum/k_mean", inside), lambda v: v[-1]),
+                "minutes": _stat(_logged(table, "time/minutes", inside), lambda v: v[-1]),
+                **{key: _stat(_logged(table, key, inside), np.mean) for key in shares},
+                "eval_mean": _stat(ev, np.mean),
+                "eval_best": _stat(ev, np.max),
             }
         )
     return rows
 
 
+def evaluations(table: dict[str, np.ndarray], since: int = 0) -> list[dict[str, float]]:
+    """One row per periodic evaluation after env-step `since`: its env-step, minutes and
+    success, and the mean of each training share (per kind too) over the batches since the
+    evaluation before it: what the policy did in training while the evaluation moved."""
+    frames = table["frames"]
+    ev = table.get("eval/success", np.full(len(frames), np.nan))
+    shares = [*_SHARES, *split_columns(table)]
+    rows, prev = [], -1
+    for i in np.flatnonzero(np.isfinite(ev)):
+        inside = (frames > prev) & (frames <= frames[i])
+        prev = int(frames[i])
+        if frames[i] <= since:
+            continue
+        rows.append(
+            {
+                "frames": float(frames[i]),
+                "minutes": _stat(_logged(table, "time/minutes", inside), lambda v: v[-1]),
+                "eval": float(ev[i]),
+                **{key: _stat(_logged(table, key, inside), np.mean) for key in shares},
+            }
+        )
+    return rows
+
+
+def _num(v: float, digits: int) -> str:
+    return "–" if not math.isfinite(v) else f"{v:.{digits}f}"
+
+
+def _kinds(rows: Sequence[dict[str, float]]) -> list[str]:
+    """The per-kind columns present in `rows` (those of `split_columns`)."""
+    return [k for k in (rows[0] if rows else {}) if any(k.startswith(b + "_") for b in SPLIT_BASES)]
+
+
+def _by_kind(row: dict[str, float], cols: Sequence[str]) -> str:
+    """ "goal / clean / RC" for each kind, e.g. "nominal 90 / 40 / 2; road 10 / 5 / 80"."""
+    kinds = dict.fromkeys(c.rsplit("_", 1)[1] for c in cols)
+    return "; ".join(
+        f"{kind} " + " / ".join(_num(row.get(f"{b}_{kind}", math.nan), 0) for b in SPLIT_BASES)
+        for kind in kinds
+    )
+
+
 def stretches_markdown(rows: Sequence[dict[str, float]]) -> str:
-    """`stretches` as the Markdown table of the probes' READMEs."""
-
-    def num(v: float, digits: int) -> str:
-        return "–" if not math.isfinite(v) else f"{v:.{digits}f}"
-
-    out = [
-        "| env-steps | gap | k | minutes | goal / RC / OC / TO / stuck (%) | eval (mean, best) |",
-        "|---|---|---|---|---|---|",
-    ]
+    """`stretches` as the Markdown table of the probes' READMEs; a run that mixed kinds of
+    episode gets a last column with goal / clean success / RC per kind."""
+    kinds = _kinds(rows)
+    head = "| env-steps | gap | k | minutes | goal / RC / OC / TO / stuck (%) | eval (mean, best) |"
+    rule = "|---|---|---|---|---|---|"
+    if kinds:
+        head, rule = head + " goal / clean / RC by kind (%) |", rule + "---|"
+    out = [head, rule]
     for r in rows:
-        shares = " / ".join(num(r[k], 0) for k in _SHARES)
+        shares = " / ".join(_num(r[k], 0) for k in _SHARES)
         ev = (
             "–"
             if not math.isfinite(r["eval_mean"])
             else f"{r['eval_mean']:.0f}, {r['eval_best']:.0f}"
         )
-        out.append(
-            f"| {r['from'] / 1e6:.1f}–{r['upto'] / 1e6:.1f} M | {num(r['gap'], 2)} | "
-            f"{num(r['k'], 0)} | {num(r['minutes'], 1)} | {shares} | {ev} |"
+        line = (
+            f"| {r['from'] / 1e6:.1f}–{r['upto'] / 1e6:.1f} M | {_num(r['gap'], 2)} | "
+            f"{_num(r['k'], 0)} | {_num(r['minutes'], 1)} | {shares} | {ev} |"
         )
+        out.append(line + (f" {_by_kind(r, kinds)} |" if kinds else ""))
+    return "\n".join(out) + "\n"
+
+
+def evaluations_markdown(rows: Sequence[dict[str, float]]) -> str:
+    """`evaluations` as a Markdown table (a mixed run gets the per-kind column too)."""
+    kinds = _kinds(rows)
+    head = "| env-steps | minutes | eval (%) | training since: goal / RC / OC / TO / stuck (%) |"
+    rule = "|---|---|---|---|"
+    if kinds:
+        head, rule = head + " goal / clean / RC by kind (%) |", rule + "---|"
+    out = [head, rule]
+    for r in rows:
+        shares = " / ".join(_num(r[k], 0) for k in _SHARES)
+        when = f"{r['frames'] / 1e6:.2f} M | {_num(r['minutes'], 1)}"
+        line = f"| {when} | {r['eval']:.1f} | {shares} |"
+        out.append(line + (f" {_by_kind(r, kinds)} |" if kinds else ""))
     return "\n".join(out) + "\n"

@@ -161,3 +161,83 @@ def test_stretches_summarise_each_span_of_env_steps(tmp_path):
     assert text.splitlines()[-1].endswith("| – |")
     with pytest.raises(ValueError, match="positive"):
         stretches(load_run(run), 0)
+
+
+@pytest.fixture
+def mixed_run(tmp_path):
+    """Four batches of a run with nominal and road episodes side by side, evaluated after
+    the second and the fourth batch."""
+    run = tmp_path / "mixed"
+    frames = [4096, 8192, 12288, 16384]
+    _write(run, "frames", [(f, f) for f in frames])
+    _write(run, "train/goal_success", list(zip(frames, [50.0, 70.0, 80.0, 90.0], strict=True)))
+    _write(run, "train/timeout", list(zip(frames, [10.0, 20.0, 30.0, 40.0], strict=True)))
+    _write(run, "train/goal_success_nominal", list(zip(frames, [60.0, 80, 90, 100], strict=True)))
+    _write(run, "train/goal_success_road", list(zip(frames, [0.0, 20, 40, 60], strict=True)))
+    _write(run, "train/robot_collision_road", list(zip(frames, [90.0, 70, 50, 30], strict=True)))
+    _write(run, "train/goal_success_nominal_old", [(4096, 1.0)])  # not a kind: no "_" in kinds
+    _write(run, "time/minutes", list(zip(frames, [0.1, 0.2, 0.3, 0.4], strict=True)))
+    _write(run, "eval/success", [(8192, 25.0), (16384, 50.0)])
+    return run
+
+
+def test_split_columns_are_the_per_kind_shares_a_run_logged(mixed_run, tmp_path):
+    from giveway.analysis.runs import split_columns
+
+    t = load_run(mixed_run)
+    assert split_columns(t) == [
+        "train/goal_success_nominal",
+        "train/goal_success_road",
+        "train/robot_collision_road",
+    ]
+    out = export_run(mixed_run, tmp_path / "m.csv")
+    header = next(csv.reader(out.open()))
+    assert header[: len(COLUMNS)] == list(COLUMNS) and header[len(COLUMNS) :] == split_columns(t)
+    assert read_csv(out)["train/goal_success_road"].tolist() == [0.0, 20.0, 40.0, 60.0]
+    bare = export_run(mixed_run, tmp_path / "b.csv", splits=False)
+    assert next(csv.reader(bare.open())) == list(COLUMNS)
+
+
+def test_stretches_and_their_table_split_by_kind(mixed_run):
+    from giveway.analysis.runs import stretches, stretches_markdown
+
+    rows = stretches(load_run(mixed_run), 8192)
+    assert [r["train/goal_success_road"] for r in rows] == [10.0, 50.0]
+    lines = stretches_markdown(rows).splitlines()
+    assert lines[0].endswith("| goal / clean / RC by kind (%) |")
+    assert lines[2].endswith("| 25, 25 | nominal 70 / – / –; road 10 / – / 80 |")
+
+
+def test_evaluations_read_the_training_since_the_one_before(mixed_run):
+    from giveway.analysis.runs import evaluations, evaluations_markdown
+
+    t = load_run(mixed_run)
+    rows = evaluations(t)
+    assert [(r["frames"], r["minutes"], r["eval"]) for r in rows] == [
+        (8192, 0.2, 25.0),
+        (16384, 0.4, 50.0),
+    ]
+    assert [r["train/timeout"] for r in rows] == [15.0, 35.0]  # batches 1-2, then 3-4
+    assert [r["train/goal_success_nominal"] for r in rows] == [70.0, 95.0]
+    later = evaluations(t, since=8192)
+    assert len(later) == 1 and later[0]["train/goal_success"] == 85.0  # still since 8192
+    text = evaluations_markdown(rows)
+    row = "| 0.02 M | 0.4 | 50.0 | 85 / – / – / 35 / – | nominal 95 / – / –; road 50 / – / 40 |"
+    assert row in text.splitlines()
+    assert evaluations(load_run(mixed_run), since=10**9) == []
+
+
+def test_run_table_prints_stretches_or_evaluations(mixed_run, capsys):
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).parents[2] / "experiments" / "run_table.py"
+    spec = importlib.util.spec_from_file_location("run_table", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    assert mod.main([str(mixed_run), "--every", "8192"]) == 0
+    assert "by kind" in capsys.readouterr().out
+    assert mod.main([str(mixed_run), "--evals", "--since", "8192"]) == 0
+    assert len(capsys.readouterr().out.splitlines()) == 3  # header, rule, one evaluation
+    with pytest.raises(SystemExit):
+        mod.main([str(mixed_run.parent / "nothing")])
