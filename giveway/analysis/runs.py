@@ -283,41 +283,52 @@ def _by_kind(row: dict[str, float], cols: Sequence[str]) -> str:
     )
 
 
-def stretches_markdown(rows: Sequence[dict[str, float]]) -> str:
-    """`stretches` as the Markdown table of the probes' READMEs; a run that mixed kinds of
-    episode gets a last column with goal / clean success / RC per kind."""
+def _markdown(
+    columns: Sequence[str],
+    rows: Sequence[dict[str, float]],
+    cells: Callable[[dict[str, float]], list[str]],
+) -> str:
+    """A Markdown table of `rows`, one `cells(row)` each; rows of a run that mixed kinds of
+    episode get a last column with goal / clean success / RC per kind."""
     kinds = _kinds(rows)
-    head = "| env-steps | gap | k | minutes | goal / RC / OC / TO / stuck (%) | eval (mean, best) |"
-    rule = "|---|---|---|---|---|---|"
-    if kinds:
-        head, rule = head + " goal / clean / RC by kind (%) |", rule + "---|"
-    out = [head, rule]
+    names = [*columns, *(["goal / clean / RC by kind (%)"] if kinds else [])]
+    out = ["| " + " | ".join(names) + " |", "|" + "---|" * len(names)]
     for r in rows:
-        shares = " / ".join(_num(r[k], 0) for k in _SHARES)
+        out.append("| " + " | ".join([*cells(r), *([_by_kind(r, kinds)] if kinds else [])]) + " |")
+    return "\n".join(out) + "\n"
+
+
+def _shares(row: dict[str, float]) -> str:
+    return " / ".join(_num(row[k], 0) for k in _SHARES)
+
+
+def stretches_markdown(rows: Sequence[dict[str, float]]) -> str:
+    """`stretches` as the Markdown table of the probes' READMEs."""
+
+    def cells(r: dict[str, float]) -> list[str]:
         ev = (
             "–"
             if not math.isfinite(r["eval_mean"])
             else f"{r['eval_mean']:.0f}, {r['eval_best']:.0f}"
         )
-        line = (
-            f"| {r['from'] / 1e6:.1f}–{r['upto'] / 1e6:.1f} M | {_num(r['gap'], 2)} | "
-            f"{_num(r['k'], 0)} | {_num(r['minutes'], 1)} | {shares} | {ev} |"
-        )
-        out.append(line + (f" {_by_kind(r, kinds)} |" if kinds else ""))
-    return "\n".join(out) + "\n"
+        return [
+            f"{r['from'] / 1e6:.1f}–{r['upto'] / 1e6:.1f} M",
+            _num(r["gap"], 2),
+            _num(r["k"], 0),
+            _num(r["minutes"], 1),
+            _shares(r),
+            ev,
+        ]
+
+    columns = ("env-steps", "gap", "k", "minutes", "goal / RC / OC / TO / stuck (%)")
+    return _markdown([*columns, "eval (mean, best)"], rows, cells)
 
 
 def evaluations_markdown(rows: Sequence[dict[str, float]]) -> str:
-    """`evaluations` as a Markdown table (a mixed run gets the per-kind column too)."""
-    kinds = _kinds(rows)
-    head = "| env-steps | minutes | eval (%) | training since: goal / RC / OC / TO / stuck (%) |"
-    rule = "|---|---|---|---|"
-    if kinds:
-        head, rule = head + " goal / clean / RC by kind (%) |", rule + "---|"
-    out = [head, rule]
-    for r in rows:
-        shares = " / ".join(_num(r[k], 0) for k in _SHARES)
-        when = f"{r['frames'] / 1e6:.2f} M | {_num(r['minutes'], 1)}"
-        line = f"| {when} | {r['eval']:.1f} | {shares} |"
-        out.append(line + (f" {_by_kind(r, kinds)} |" if kinds else ""))
-    return "\n".join(out) + "\n"
+    """`evaluations` as a Markdown table."""
+
+    def cells(r: dict[str, float]) -> list[str]:
+        return [f"{r['frames'] / 1e6:.2f} M", _num(r["minutes"], 1), f"{r['eval']:.1f}", _shares(r)]
+
+    columns = ("env-steps", "minutes", "eval (%)")
+    return _markdown([*columns, "training since: goal / RC / OC / TO / stuck (%)"], rows, cells)
