@@ -2,7 +2,7 @@
 encoder: patch
 map_features: 64
 patch_channels: 32       # features per 8 x 8 patch (the encoder is most of an update's arithmetic)
-encoder_dtype: float32   # float32 | bfloat16: the encoder under torch.autocast (~2x where the CPU has native bf16)
+encoder_dtype: float32   # float32 | bfloat16: the encoder under torch.autocast (the encoder ~2x, end to end 1.05-1.3x, on CPUs with native bf16: README)
 hidden: [256, 256]
 init_scale: 0.3
 tanh_loc: true           # bound the TanhNormal's pre-squash mean
