@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import csv
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -136,7 +136,7 @@ def _fmt(value: float) -> str:
     return "" if not math.isfinite(value) else f"{value:.{DIGITS}g}"
 
 
-def split_columns(table: dict[str, np.ndarray]) -> list[str]:
+def split_columns(table: Mapping[str, Any]) -> list[str]:
     """The per-kind columns (`SPLIT_BASES` + "_nominal", "_road", ...) a run logged, sorted by
     base then kind; empty for a run of one kind of episode."""
     return [
@@ -270,13 +270,13 @@ def _num(v: float, digits: int) -> str:
 
 
 def _kinds(rows: Sequence[dict[str, float]]) -> list[str]:
-    """The per-kind columns present in `rows` (those of `split_columns`)."""
-    return [k for k in (rows[0] if rows else {}) if any(k.startswith(b + "_") for b in SPLIT_BASES)]
+    """The kinds of episode ("nominal", "road", ...) whose shares `rows` hold."""
+    cols = split_columns(rows[0]) if rows else []
+    return list(dict.fromkeys(c.rsplit("_", 1)[1] for c in cols))
 
 
-def _by_kind(row: dict[str, float], cols: Sequence[str]) -> str:
+def _by_kind(row: dict[str, float], kinds: Sequence[str]) -> str:
     """ "goal / clean / RC" for each kind, e.g. "nominal 90 / 40 / 2; road 10 / 5 / 80"."""
-    kinds = dict.fromkeys(c.rsplit("_", 1)[1] for c in cols)
     return "; ".join(
         f"{kind} " + " / ".join(_num(row.get(f"{b}_{kind}", math.nan), 0) for b in SPLIT_BASES)
         for kind in kinds

@@ -228,13 +228,8 @@ def test_evaluations_read_the_training_since_the_one_before(mixed_run):
 
 
 def test_run_table_prints_stretches_or_evaluations(mixed_run, capsys):
-    import importlib.util
-    from pathlib import Path
+    from experiments import run_table as mod
 
-    path = Path(__file__).parents[2] / "experiments" / "run_table.py"
-    spec = importlib.util.spec_from_file_location("run_table", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
     assert mod.main([str(mixed_run), "--every", "8192"]) == 0
     assert "by kind" in capsys.readouterr().out
     assert mod.main([str(mixed_run), "--evals", "--since", "8192"]) == 0
