@@ -18,6 +18,8 @@ from typing import Any
 
 import numpy as np
 
+from giveway.curricula.episodes import SPLIT_METRICS
+
 # What the figures and the probes' READMEs use; every one is logged by the training loop
 # (train/* by `_batch_metrics` and `_update`, curriculum/* by `Curriculum.log`, eval/* every
 # `eval.every_batches` batches, time/* per batch).
@@ -42,11 +44,7 @@ COLUMNS: tuple[str, ...] = (
 )
 # Logged per kind of episode when a run mixes them (`_batch_metrics`: nominal / randomised
 # with `env.randomised_fraction`, tunnel / road with `env.layout_mix`), as f"{base}_{kind}".
-SPLIT_BASES: tuple[str, ...] = (
-    "train/goal_success",
-    "train/success",
-    "train/robot_collision",
-)
+SPLIT_BASES: tuple[str, ...] = tuple(SPLIT_METRICS)
 DIGITS = 5  # significant digits in exported files: plenty for curves, keeps files small
 
 

@@ -34,6 +34,16 @@ class Episode:
         return self.randomisation >= 0.0
 
 
+# The training metrics logged per kind of episode when a run mixes kinds (nominal /
+# randomised, tunnel / road), as f"{name}_{kind}", each the share (%) of `Episode` whose field
+# is true. One table, so the loop that writes them and the analysis that reads them agree.
+SPLIT_METRICS: dict[str, str] = {
+    "train/goal_success": "curriculum_success",
+    "train/success": "success",
+    "train/robot_collision": "robot_collision",
+}
+
+
 def finished_episodes(batch: TensorDictBase) -> list[Episode]:
     """Every episode ending in `batch` ([..., T]: leading dims are slots, last is time),
     ordered by finishing step, then slot."""

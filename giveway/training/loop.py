@@ -26,6 +26,7 @@ from tqdm import tqdm
 
 from giveway.config import TARGET_SUCCESS, TrainConfig, replace, structured
 from giveway.curricula import Curriculum, Hook, Slots, make_curriculum
+from giveway.curricula.episodes import SPLIT_METRICS
 from giveway.env import make_slot_params
 from giveway.training import schedule
 from giveway.training.averaging import make_average
@@ -141,13 +142,8 @@ def _batch_metrics(batch: Any, curriculum: Curriculum) -> dict[str, float]:
                 continue
             for kind in sorted(set(kinds)):
                 part = [e for e, k in zip(eps, kinds, strict=True) if k == kind]
-                out[f"train/goal_success_{kind}"] = 100.0 * np.mean(
-                    [e.curriculum_success for e in part]
-                )
-                out[f"train/success_{kind}"] = 100.0 * np.mean([e.success for e in part])
-                out[f"train/robot_collision_{kind}"] = 100.0 * np.mean(
-                    [e.robot_collision for e in part]
-                )
+                for name, field in SPLIT_METRICS.items():
+                    out[f"{name}_{kind}"] = 100.0 * np.mean([getattr(e, field) for e in part])
         ttg = [e.seconds for e in eps if e.curriculum_success]
         if ttg:
             out["train/ttg"] = float(np.mean(ttg))
