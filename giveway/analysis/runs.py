@@ -42,9 +42,6 @@ COLUMNS: tuple[str, ...] = (
     "train/entropy",
     "train/kl_approx",
 )
-# Logged per kind of episode when a run mixes them (`_batch_metrics`: nominal / randomised
-# with `env.randomised_fraction`, tunnel / road with `env.layout_mix`), as f"{base}_{kind}".
-SPLIT_BASES: tuple[str, ...] = tuple(SPLIT_METRICS)
 DIGITS = 5  # significant digits in exported files: plenty for curves, keeps files small
 
 
@@ -135,11 +132,11 @@ def _fmt(value: float) -> str:
 
 
 def split_columns(table: Mapping[str, Any]) -> list[str]:
-    """The per-kind columns (`SPLIT_BASES` + "_nominal", "_road", ...) a run logged, sorted by
-    base then kind; empty for a run of one kind of episode."""
+    """The per-kind columns (a `SPLIT_METRICS` name + "_nominal", "_road", ...) a run logged,
+    sorted by name then kind; empty for a run of one kind of episode."""
     return [
         name
-        for base in SPLIT_BASES
+        for base in SPLIT_METRICS
         for name in sorted(table)
         if name.startswith(base + "_") and "_" not in name[len(base) + 1 :]
     ]
@@ -276,7 +273,7 @@ def _kinds(rows: Sequence[dict[str, float]]) -> list[str]:
 def _by_kind(row: dict[str, float], kinds: Sequence[str]) -> str:
     """ "goal / clean / RC" for each kind, e.g. "nominal 90 / 40 / 2; road 10 / 5 / 80"."""
     return "; ".join(
-        f"{kind} " + " / ".join(_num(row.get(f"{b}_{kind}", math.nan), 0) for b in SPLIT_BASES)
+        f"{kind} " + " / ".join(_num(row.get(f"{b}_{kind}", math.nan), 0) for b in SPLIT_METRICS)
         for kind in kinds
     )
 
