@@ -13,6 +13,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from giveway.analysis.ablations import summarise  # noqa: E402
 from giveway.analysis.runs import read_csv  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
@@ -25,19 +26,16 @@ RUNS = {
 
 def main() -> None:
     fig, (ax_f, ax_m) = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
-    for label, name in RUNS.items():
+    for seed, (label, name) in enumerate(RUNS.items()):  # seeds 0, 1, 2
         t = read_csv(HERE.parent / name)  # all three are committed: a missing one is an error
         f, m, e = t["frames"] / 1e6, t["time/minutes"], t["eval/success"]
         ok = np.isfinite(e)
-        at_target = np.flatnonzero(
-            (t["curriculum/gap_mean"] <= 0.85 + 1e-6) & (t["curriculum/k_mean"] == 0)
-        )
+        arrival = summarise(t, "bootstrap_gap", seed).gap_at_target  # the slowest slot
         (line,) = ax_f.plot(f[ok], e[ok], lw=1.1, label=label)
         ax_m.plot(m[ok], e[ok], lw=1.1, color=line.get_color())
-        if at_target.size:  # the slowest slot reached 0.85 m
-            i = at_target[0]
-            ax_f.axvline(f[i], color=line.get_color(), ls="--", lw=0.8)
-            ax_m.axvline(m[i], color=line.get_color(), ls="--", lw=0.8)
+        if arrival is not None:
+            ax_f.axvline(arrival.frames / 1e6, color=line.get_color(), ls="--", lw=0.8)
+            ax_m.axvline(arrival.minutes, color=line.get_color(), ls="--", lw=0.8)
     for ax in (ax_f, ax_m):
         ax.axhline(95, color="k", ls=":", lw=0.8)
     ax_m.axvline(60, color="k", lw=0.8)
