@@ -264,6 +264,9 @@ class AlgoConfig:
     collector: str = "single"  # single | multi_sync (worker processes)
     workers: int = 2  # for multi_sync
     torch_threads: int = 2
+    # glibc: large tensors from the heap, freed memory kept for reuse rather than unmapped and
+    # faulted in afresh each minibatch (`giveway/training/malloc.py`; the same arithmetic)
+    reuse_freed_memory: bool = True
 
 
 @dataclass

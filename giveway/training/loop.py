@@ -33,6 +33,7 @@ from giveway.training.averaging import make_average
 from giveway.training.checkpoint import load_checkpoint, save_checkpoint
 from giveway.training.checks import check
 from giveway.training.envs import EnvFactory, make_env, worker_seed
+from giveway.training.malloc import reuse_freed_memory
 from giveway.training.mappo import Learner, make_learner, update
 from giveway.training.periodic_eval import PeriodicEvaluation
 from giveway.training.provenance import provenance
@@ -169,6 +170,8 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
     np.random.seed(cfg.seed)
     random.seed(cfg.seed)
     torch.set_num_threads(cfg.algo.torch_threads)
+    if cfg.algo.reuse_freed_memory and not reuse_freed_memory():
+        torchrl_logger.info("algo.reuse_freed_memory: no glibc mallopt here; allocator as is")
     run_dir = Path(cfg.run_dir)
     ckpt_path = run_dir / "checkpoint.pt"
     resume_from = resume_path(cfg, run_dir)
