@@ -74,6 +74,18 @@ def make_learner(model: ModelConfig, algo: AlgoConfig, env: EnvBase) -> Learner:
     return Learner(actor, critic, loss, optimizer, buffer)
 
 
+def set_constants(loss: MAPPOLoss, algo: AlgoConfig) -> None:
+    """Write the config's PPO and GAE constants into the loss. TorchRL keeps them as buffers,
+    so they travel in the loss's state dict: without this, a resumed run would silently go on
+    with the checkpoint's clip, critic weight, gamma and lambda whatever its config said (the
+    entropy weight is set before every update by `schedule.apply`)."""
+    with torch.no_grad():
+        loss.clip_epsilon.fill_(algo.clip_epsilon)
+        loss.critic_coeff.fill_(algo.critic_coeff)
+        loss.value_estimator.gamma.fill_(algo.gamma)
+        loss.value_estimator.lmbda.fill_(algo.lmbda)
+
+
 LOSS_KEYS = (
     "loss_objective",
     "loss_critic",

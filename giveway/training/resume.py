@@ -20,7 +20,7 @@ from giveway.env import GiveWayEnv
 from giveway.policies.history import widen_history
 from giveway.policies.learned import raster_mismatch
 from giveway.training.checkpoint import CheckpointError
-from giveway.training.mappo import Learner
+from giveway.training.mappo import Learner, set_constants
 
 
 def resume_path(cfg: TrainConfig, run_dir: Path) -> str | None:
@@ -109,7 +109,9 @@ def restore(
     curricula and hooks (unless `resume_curriculum=false`), the random streams and counters.
     The step sizes are this config's (`schedule.apply` sets both before every
     update), so a long run may go on with a smaller learning rate or
-    entropy weight (`resume=... algo.lr=5e-5`); an adaptive schedule goes on where it was."""
+    entropy weight (`resume=... algo.lr=5e-5`); an adaptive schedule goes on where it was.
+    The PPO and GAE constants (clip, critic weight, gamma, lambda) are this config's too
+    (`set_constants`; before session 42 they silently stayed the checkpoint's)."""
     try:
         was = resume["config"]["model"].get("map_history", 1)
         now = cfg.model.map_history
@@ -124,6 +126,7 @@ def restore(
             )
         else:
             raise ValueError(f"model.map_history {was} -> {now}: only 1 -> N widens")
+        set_constants(learner.loss, cfg.algo)  # the state dict carried the checkpoint's
         if cfg.resume_curriculum:
             curriculum.load_state_dict(resume["curriculum"])
         for i, hook in enumerate(hooks):

@@ -91,12 +91,20 @@ def test_resume_continues_counters_and_curriculum(tmp_path):
         "algo.total_frames=512",
         "algo.lr=5e-5",  # a resumed run takes its step sizes from its config
         "algo.entropy_coeff=0.002",
+        # the loss keeps these as buffers, so the checkpoint's would come back with its weights
+        "algo.clip_epsilon=0.1",
+        "algo.critic_coeff=0.5",
+        "algo.gamma=0.98",
+        "algo.lmbda=0.9",
     )
     train(c2)
     second = load_checkpoint(tmp_path / "checkpoint.pt")
     assert [g["lr"] for g in first["optimizer"]["param_groups"]] == [1e-4]
     assert [g["lr"] for g in second["optimizer"]["param_groups"]] == [5e-5]
     assert float(second["loss"]["entropy_coeff"]) == pytest.approx(0.002)
+    assert float(first["loss"]["clip_epsilon"]) == pytest.approx(0.2)
+    constants = ("clip_epsilon", "critic_coeff", "_value_estimator.gamma", "_value_estimator.lmbda")
+    assert [float(second["loss"][k]) for k in constants] == pytest.approx([0.1, 0.5, 0.98, 0.9])
     assert first["counters"]["frames"] == 256 and second["counters"]["frames"] == 512
     assert second["counters"]["batches"] == 8
     k1, k2 = first["curriculum"]["bootstrap"]["k"], second["curriculum"]["bootstrap"]["k"]
