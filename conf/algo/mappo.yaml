@@ -28,4 +28,4 @@ team_reward: true       # optimiser reward = the robots' mean: the yielder share
 collector: single        # single | multi_sync
 workers: 2
 torch_threads: 2
-reuse_freed_memory: true  # glibc: large tensors from a heap kept for reuse, not mmapped afresh (1.13-1.19x; README, Performance)
+reuse_freed_memory: true  # glibc: large tensors from a heap kept for reuse, not mmapped afresh (training 1.02-1.19x; README, Performance)

@@ -3,6 +3,7 @@ blocks), checked in fresh interpreters so this test process keeps its allocator.
 
 from __future__ import annotations
 
+import platform
 import subprocess
 import sys
 
@@ -31,7 +32,7 @@ def _probe(mode: str) -> tuple[int, int]:
     return int(out[0]), int(out[1])
 
 
-@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="glibc's mallopt: Linux only")
+@pytest.mark.skipif(platform.libc_ver()[0] != "glibc", reason="glibc's mallopt and mallinfo2")
 def test_large_allocations_come_from_the_heap() -> None:
     assert _probe("off") == (0, 1)  # glibc's default: a 64 MB block is its own mapping
     assert _probe("on") == (1, 0)  # applied: no mapping, the heap serves it
