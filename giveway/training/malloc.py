@@ -5,7 +5,8 @@ and unmaps it on `free`; PyTorch's CPU allocator calls `malloc` directly, so eac
 minibatch's large temporaries (2,048 maps as float32 are 52 MB) were zero-filled by the kernel
 page by page, every time. Measured on an AMD EPYC, 2 cores (README, "Performance"): those maps'
 uint8 -> float32 conversion 21.9 -> 2.9 ms, the update 1.09-1.37x, training 1.02-1.19x end
-to end. Only where the memory comes from changes, not the arithmetic: a seed's run on one machine is the same.
+to end. Only where the memory comes from changes, not the arithmetic: a seed's run on one
+machine is the same.
 """
 
 from __future__ import annotations
