@@ -4,7 +4,7 @@ epochs: 2
 minibatch_size: 2048     # robot-steps a gradient step
 lr: 1.0e-4
 gamma: 0.995            # session 23, with the stall weight below (0.99 before)
-lmbda: 0.95
+lmbda: 0.98             # session 43 (0.95 before): 0.85 m with >= 95 % evaluation by 53.5 / 57.1 min on seeds 0 / 1
 clip_epsilon: 0.2
 entropy_coeff: 0.005
 entropy_coeff_at_target: ${.entropy_coeff}  # the weight once every slot is at the target gap, stalled or not: by default entropy_coeff's, set so the stall rule is off there (null: entropy_coeff and the stall rule; 0.002 measured no gain)
