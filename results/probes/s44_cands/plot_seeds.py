@@ -14,6 +14,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from giveway.analysis.ablations import summarise  # noqa: E402
 from giveway.analysis.runs import read_csv  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
@@ -26,13 +27,13 @@ RUNS = {
 
 def main() -> None:
     fig, ax = plt.subplots(figsize=(7.5, 4.2))
-    for i, (label, name) in enumerate(RUNS.items()):
+    for seed, (label, name) in enumerate(RUNS.items()):  # seeds 0, 1, 2
         t = read_csv(HERE.parent / name)  # committed: a missing one is an error
         ok = np.isfinite(t["eval/success"])
-        ax.plot(t["time/minutes"][ok], t["eval/success"][ok], color=f"C{i}", lw=1.0, label=label)
-        at = t["curriculum/gap_mean"] <= 0.85 + 1e-6  # the arrival at the target gap
-        if at.any():
-            ax.axvline(t["time/minutes"][at][0], color=f"C{i}", lw=0.6, ls="--")
+        ax.plot(t["time/minutes"][ok], t["eval/success"][ok], color=f"C{seed}", lw=1.0, label=label)
+        arrival = summarise(t, "bootstrap_gap", seed).gap_at_target  # the slowest slot
+        if arrival is not None:
+            ax.axvline(arrival.minutes, color=f"C{seed}", lw=0.6, ls="--")
     ax.fill_between([0, 60], 95, 100, color="0.85", zorder=0, label="target: ≥ 95 % by 60 min")
     ax.set(xlabel="minutes (2-core AMD EPYC)", ylabel="periodic evaluation at 0.85 m (%)")
     ax.set(xlim=(0, 63), ylim=(0, 100), title="default run, λ 0.98 (dashed: 0.85 m reached)")
