@@ -101,18 +101,25 @@ class Scene:
         return [r for r, _ in self._walls(side_thickness, outer)]
 
     def collision_rects(self, grid: float = 0.25) -> list[Rect]:
-        """`rects()` with each length rounded up to a multiple of `grid`, the extra laid
-        outside the arena (past the end walls, through the side walls): every face a robot can
-        reach stays where `rects()` puts it, while scenes that vary every episode need only a
-        few box sizes (PyBullet never frees a collision shape once a body has used it)."""
+        """`rects()` as PyBullet boxes of few sizes (it never frees a collision shape once a body
+        has used it, so scenes that vary every episode must reuse shapes): each length a wall
+        may grow is rounded up to a multiple of `grid`, the extra laid outside the arena (past
+        the end walls, through the side walls); the other (the gap wall's thickness, drawn
+        anew under `env.wall_thickness_spread`) is covered exactly by one box, or two
+        overlapping, of a half-size from `_ladder`. Every face a robot can reach stays where
+        `rects()` puts it."""
+        return [box for boxes in self.collision_boxes(grid) for box in boxes]
+
+    def collision_boxes(self, grid: float = 0.25) -> list[list[Rect]]:
+        """`collision_rects()` grouped by the wall of `rects()` each covers, in its order."""
         out = []
         for r, grow in self._walls(SIDE_THICKNESS, 0.0):
             if grow == "x":
-                out.append(Rect(r.cx, r.cy, _round_up(r.hx, grid), r.hy))
+                out.append(_cover_y(Rect(r.cx, r.cy, _round_up(r.hx, grid), r.hy)))
                 continue
             hy = _round_up(r.hy, grid)
             away = {"+y": 1.0, "-y": -1.0, "y": 0.0}[grow]  # the face towards the opening stays
-            out.append(Rect(r.cx, r.cy + away * (hy - r.hy), r.hx, hy))
+            out.append(_cover_x(Rect(r.cx, r.cy + away * (hy - r.hy), r.hx, hy)))
         return out
 
     def circles(self) -> list[Circle]:
@@ -126,6 +133,28 @@ class Scene:
 def _round_up(half: float, grid: float) -> float:
     """`half` rounded up to a multiple of `grid` (a hair's float excess does not add a step)."""
     return float(np.ceil(half / grid - 1e-9) * grid)
+
+
+def _ladder(half: float) -> float:
+    """The largest SIDE_THICKNESS / 2 * 2**j (j any integer) not above `half`: in (half / 2,
+    half], so two boxes of it overlap to span `half` exactly, and the nominal 0.3 m wall is
+    one box of its own size (the physics of the default scene does not change)."""
+    ref = SIDE_THICKNESS / 2
+    return float(ref * 2.0 ** np.floor(np.log2(half / ref) + 1e-9))
+
+
+def _cover_x(r: Rect) -> list[Rect]:
+    """`r` as one or two overlapping boxes whose x half-extent is `_ladder(r.hx)`."""
+    a = _ladder(r.hx)
+    if np.isclose(a, r.hx, rtol=0.0, atol=1e-9):
+        return [Rect(r.cx, r.cy, a, r.hy)]
+    d = r.hx - a
+    return [Rect(r.cx - d, r.cy, a, r.hy), Rect(r.cx + d, r.cy, a, r.hy)]
+
+
+def _cover_y(r: Rect) -> list[Rect]:
+    """`r` as one or two overlapping boxes whose y half-extent is `_ladder(r.hy)`."""
+    return [Rect(b.cy, b.cx, b.hy, b.hx) for b in _cover_x(Rect(r.cy, r.cx, r.hy, r.hx))]
 
 
 def footprint_corners(pose: np.ndarray) -> np.ndarray:

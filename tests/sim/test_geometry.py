@@ -63,31 +63,44 @@ def test_footprint_corners_and_gap():
         Scene("tunnel", 4.37, 0.9, -1.685, 0.3, -8.13, 6.9),  # 5 cm of wall right of it
         Scene("tunnel", 4.5, 0.85, 1.61, 0.3, -7.0, 7.0),
         Scene("road", 3.1, 1.0, 0.3, 0.3, -7.4, 7.0),
+        Scene("tunnel", 4.5, 0.85, 0.4, 0.37, -7.0, 7.0),  # drawn thicknesses: two boxes
+        Scene("tunnel", 4.5, 0.85, -0.2, 0.071, -7.3, 7.0),
     ],
 )
 def test_collision_boxes_keep_every_reachable_face_and_grow_only_outside(scene):
     """The physics boxes come in few sizes, but a robot inside the arena meets the same faces."""
     grid = 0.25
     w = scene.half_width
-    for r, c in zip(scene.rects(), scene.collision_rects(grid), strict=True):
-        for h in (c.hx, c.hy):
-            assert np.isclose(h / grid, round(h / grid)) or h in (r.hx, r.hy)
-        # the box covers its wall
-        assert c.cx - c.hx <= r.cx - r.hx + 1e-9 and c.cx + c.hx >= r.cx + r.hx - 1e-9
-        assert c.cy - c.hy <= r.cy - r.hy + 1e-9 and c.cy + c.hy >= r.cy + r.hy - 1e-9
-        # and adds nothing inside the arena: sample the box, keep what the wall lacks
-        xs = np.linspace(c.cx - c.hx, c.cx + c.hx, 61)
-        ys = np.linspace(c.cy - c.hy, c.cy + c.hy, 61)
+    walls = scene.rects()
+    groups = scene.collision_boxes(grid)
+    assert len(groups) == len(walls) and sum(map(len, groups)) == len(scene.collision_rects(grid))
+    for r, boxes in zip(walls, groups, strict=True):
+        xs = np.linspace(r.cx - r.hx - 0.3, r.cx + r.hx + 0.3, 121)
+        ys = np.linspace(r.cy - r.hy - 1.2, r.cy + r.hy + 1.2, 121)
         x, y = np.meshgrid(xs, ys)
-        extra = (np.abs(x - r.cx) > r.hx + 1e-9) | (np.abs(y - r.cy) > r.hy + 1e-9)
+        covered = np.zeros_like(x, dtype=bool)
+        for c in boxes:
+            for h in (c.hx, c.hy):  # a grid multiple, a ladder size, or the wall's own
+                ladder = np.log2(h / 0.15)
+                assert (
+                    np.isclose(h / grid, round(h / grid))
+                    or np.isclose(ladder, round(ladder))
+                    or h in (r.hx, r.hy)
+                )
+            covered |= (np.abs(x - c.cx) <= c.hx + 1e-9) & (np.abs(y - c.cy) <= c.hy + 1e-9)
+        wall = (np.abs(x - r.cx) <= r.hx - 1e-9) & (np.abs(y - r.cy) <= r.hy - 1e-9)
+        assert covered[wall].all()  # the boxes cover their wall
+        # and add nothing inside the arena
+        extra = covered & ~((np.abs(x - r.cx) <= r.hx + 1e-9) & (np.abs(y - r.cy) <= r.hy + 1e-9))
         inside = (x > scene.x_min) & (x < scene.x_max) & (np.abs(y) < w)
         assert not (extra & inside).any()
 
 
-def test_collision_boxes_need_few_sizes_however_the_gap_moves():
+def test_collision_boxes_need_few_sizes_however_the_gap_moves_and_thickens():
     rng = np.random.default_rng(0)
     sizes = set()
     for _ in range(500):
-        s = Scene("tunnel", 4.5, 0.85, float(rng.uniform(-0.6, 0.6)), 0.3, -7.0, 7.0)
+        thick = float(rng.uniform(0.05, 0.5))  # env.wall_thickness_spread draws it too
+        s = Scene("tunnel", 4.5, 0.85, float(rng.uniform(-0.6, 0.6)), thick, -7.0, 7.0)
         sizes |= {(round(c.hx, 6), round(c.hy, 6)) for c in s.collision_rects()}
-    assert len(sizes) <= 12
+    assert len(sizes) <= 40

@@ -81,7 +81,9 @@ def free_width_at_gap(w, e=0):
 def test_scenes_changing_every_episode_keep_pybullet_bounded_and_walls_exact(monkeypatch):
     """Spreads draw a new scene each episode. PyBullet never frees what a removed body used,
     so the bodies are reused (a few box sizes) and their count stops growing, while the
-    opening and the walls stay exactly where each scene puts them."""
+    opening and the walls stay exactly where each scene puts them. The gap wall's thickness
+    is drawn too (`env.wall_thickness_spread`): until session 45 each draw made a new shape
+    and body, and a randomised training slowed as it ran (collection 0.9 -> 4.6 s a batch)."""
     w = world(2)
     rng = np.random.default_rng(0)
 
@@ -91,17 +93,18 @@ def test_scenes_changing_every_episode_keep_pybullet_bounded_and_walls_exact(mon
             layout = "road" if i % 7 == 0 else "tunnel"
             width = 3.0 if layout == "road" else float(rng.uniform(4.2, 4.8))
             x_min = -7.0 - float(rng.uniform(0, 1.5))
-            w.set_scene(i % 2, Scene(layout, width, 0.85, offset, 0.3, x_min, 7.0))
+            thick = float(rng.uniform(0.05, 0.5))
+            w.set_scene(i % 2, Scene(layout, width, 0.85, offset, thick, x_min, 7.0))
 
     def refuse(*args, **kwargs):
         raise AssertionError("PyBullet keeps the memory of what is removed")
 
     monkeypatch.setattr(p, "removeBody", refuse)
     monkeypatch.setattr(p, "removeCollisionShape", refuse)
-    churn(300)
+    churn(600)
     bodies, shapes = p.getNumBodies(physicsClientId=w._cid), len(w._static_shapes)
-    churn(300)
-    assert p.getNumBodies(physicsClientId=w._cid) <= bodies + 2
+    churn(600)  # a new body or shape a draw would add 600 here
+    assert p.getNumBodies(physicsClientId=w._cid) <= bodies + 8
     assert len(w._static_shapes) <= shapes + 2
     scene = Scene("tunnel", 4.5, 0.85, -0.37, 0.3, -7.0, 7.0)
     w.set_scene(0, scene)
@@ -110,6 +113,19 @@ def test_scenes_changing_every_episode_keep_pybullet_bounded_and_walls_exact(mon
     w.place_robots(0, np.array([[-4.0, 1.5, 0.4], [-4.0, -1.0, 0.0]]))
     _, ro = run(w, [[0.75, 0.0], [0.0, 0.0]], [[0.0, 0.0], [0.0, 0.0]], 40)
     assert ro[:, 0, 0].any() and w.pose[0, 0, 1] < 2.25  # the side wall is still there
+    for thick in (0.37, 0.12):  # the gap wall's faces where the drawn thickness puts them
+        w.set_scene(0, Scene("tunnel", 4.5, 0.85, 0.0, thick, -7.0, 7.0))
+        w.place_robots(0, np.array([[-5.0, 1.0, 0.0], [-5.0, -1.0, 0.0]]))
+        xs = np.arange(-0.4, 0.4, 0.002)
+        oy = w.origin_y[0]
+        rays = p.rayTestBatch(
+            [[x, 1.5 + oy, 2.0] for x in xs],
+            [[x, 1.5 + oy, 0.01] for x in xs],
+            physicsClientId=w._cid,
+        )
+        solid = xs[np.array([r[0] >= 0 for r in rays])]
+        assert np.isclose(solid.min(), -thick / 2, atol=0.003)
+        assert np.isclose(solid.max(), thick / 2, atol=0.003)
     w.close()
 
 
