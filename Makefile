@@ -27,6 +27,8 @@ bench: $(STAMP)
 	$(BIN)/python experiments/bench_env.py | tee results/bench_env.jsonl
 	$(BIN)/python experiments/bench_train.py | tee results/bench_train.jsonl
 	$(BIN)/python experiments/bench_scene.py --compare bee0dcc | tee results/bench_scene.jsonl
+	$(BIN)/python experiments/bench_scene.py --compare 086f608 --compare-geometry \
+		--thickness-spread 0.2 | tee -a results/bench_scene.jsonl
 
 benchmark: $(STAMP)  # every method through the one evaluation: results/table{1,2}.json, tables.md
 	$(BIN)/python experiments/benchmark.py
