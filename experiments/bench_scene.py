@@ -29,6 +29,7 @@ import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
 from types import ModuleType
+from typing import Any
 
 import numpy as np
 import pybullet
@@ -40,7 +41,7 @@ from giveway.sim import geometry as geometry_now  # noqa: E402
 from giveway.sim import world as current  # noqa: E402
 
 
-def world_source(rev: str, module: str = "world") -> str:
+def source_at(rev: str, module: str = "world") -> str:
     """A file holding `giveway/sim/<module>.py` as it was at git revision `rev`."""
     src = subprocess.run(
         ["git", "-C", ROOT, "show", f"{rev}:giveway/sim/{module}.py"],
@@ -105,7 +106,7 @@ def measure(
     return rate, grown, added, step_before, step_after
 
 
-def step_ms(w: ModuleType, steps: int = 200) -> float:
+def step_ms(w: Any, steps: int = 200) -> float:
     """Milliseconds a control step of world `w` (robots parked at the start, at rest)."""
     w.place_robots(0, np.array([[-5.0, 1.0, 0.0], [-5.0, -1.0, 0.0]]))
     zero = np.zeros((1, 2))
@@ -131,8 +132,8 @@ def main() -> None:
     args = ap.parse_args()
     impls: list[tuple[str, str | None, str | None]] = [("current", None, None)]
     if args.compare:
-        geometry = world_source(args.compare, "geometry") if args.compare_geometry else None
-        impls.append((args.compare, world_source(args.compare), geometry))
+        geometry = source_at(args.compare, "geometry") if args.compare_geometry else None
+        impls.append((args.compare, source_at(args.compare), geometry))
     runs: dict[str, list[tuple[float, ...]]] = {name: [] for name, *_ in impls}
     with ProcessPoolExecutor(1, mp_context=mp.get_context("spawn"), max_tasks_per_child=1) as ex:
         for r in range(args.rounds):

@@ -104,9 +104,10 @@ class Scene:
         """`rects()` as PyBullet boxes of few sizes (it never frees a collision shape once a body
         has used it, so scenes that vary every episode must reuse shapes): each length a wall
         may grow is rounded up to a multiple of `grid`, the extra laid outside the arena (past
-        the end walls, through the side walls); the other (the gap wall's thickness, drawn
-        anew under `env.wall_thickness_spread`) is covered exactly by one box, or two
-        overlapping, of a half-size from `_ladder`. Every face a robot can reach stays where
+        the end walls, through the side walls); the other is the side walls' constant
+        SIDE_THICKNESS or the gap wall's thickness, drawn anew under
+        `env.wall_thickness_spread`, which is covered exactly by one box, or two overlapping,
+        of a half-size from `_ladder`. Every face a robot can reach stays where
         `rects()` puts it."""
         return [box for boxes in self.collision_boxes(grid) for box in boxes]
 
@@ -115,7 +116,7 @@ class Scene:
         out = []
         for r, grow in self._walls(SIDE_THICKNESS, 0.0):
             if grow == "x":
-                out.append(_cover_y(Rect(r.cx, r.cy, _round_up(r.hx, grid), r.hy)))
+                out.append([Rect(r.cx, r.cy, _round_up(r.hx, grid), r.hy)])  # hy: SIDE_THICKNESS
                 continue
             hy = _round_up(r.hy, grid)
             away = {"+y": 1.0, "-y": -1.0, "y": 0.0}[grow]  # the face towards the opening stays
@@ -150,11 +151,6 @@ def _cover_x(r: Rect) -> list[Rect]:
         return [Rect(r.cx, r.cy, a, r.hy)]
     d = r.hx - a
     return [Rect(r.cx - d, r.cy, a, r.hy), Rect(r.cx + d, r.cy, a, r.hy)]
-
-
-def _cover_y(r: Rect) -> list[Rect]:
-    """`r` as one or two overlapping boxes whose y half-extent is `_ladder(r.hy)`."""
-    return [Rect(b.cy, b.cx, b.hy, b.hx) for b in _cover_x(Rect(r.cy, r.cx, r.hy, r.hx))]
 
 
 def footprint_corners(pose: np.ndarray) -> np.ndarray:

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from giveway.sim.geometry import Scene, footprint_corners, footprint_gap
+from giveway.sim.geometry import SIDE_THICKNESS, Scene, footprint_corners, footprint_gap
 
 
 def test_tunnel_has_side_walls_end_walls_and_two_gap_blocks():
@@ -81,7 +81,7 @@ def test_collision_boxes_keep_every_reachable_face_and_grow_only_outside(scene):
         covered = np.zeros_like(x, dtype=bool)
         for c in boxes:
             for h in (c.hx, c.hy):  # a grid multiple, a ladder size, or the wall's own
-                ladder = np.log2(h / 0.15)
+                ladder = np.log2(h / (SIDE_THICKNESS / 2))
                 assert (
                     np.isclose(h / grid, round(h / grid))
                     or np.isclose(ladder, round(ladder))
