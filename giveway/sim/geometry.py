@@ -104,11 +104,10 @@ class Scene:
         """`rects()` as PyBullet boxes of few sizes (it never frees a collision shape once a body
         has used it, so scenes that vary every episode must reuse shapes): each length a wall
         may grow is rounded up to a multiple of `grid`, the extra laid outside the arena (past
-        the end walls, through the side walls); the other is the side walls' constant
-        SIDE_THICKNESS or the gap wall's thickness, drawn anew under
-        `env.wall_thickness_spread`, which is covered exactly by one box, or two overlapping,
-        of a half-size from `_ladder`. Every face a robot can reach stays where
-        `rects()` puts it."""
+        the end walls, through the side walls); the other, a wall's thickness, is covered
+        exactly by boxes of a half-size from `_ladder`: one for SIDE_THICKNESS and the nominal
+        gap wall, two overlapping for a thickness drawn under `env.wall_thickness_spread`.
+        Every face a robot can reach stays where `rects()` puts it."""
         return [box for boxes in self.collision_boxes(grid) for box in boxes]
 
     def collision_boxes(self, grid: float = 0.25) -> list[list[Rect]]:
