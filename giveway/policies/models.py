@@ -86,7 +86,7 @@ class OccupancyEncoder(nn.Module):
         features: int = 64,
         map_size: int = 80,
         frames: int = 1,
-        patch_channels: int = 32,
+        patch_channels: int | None = None,
         dtype: str = "float32",
     ) -> None:
         super().__init__()
@@ -99,6 +99,13 @@ class OccupancyEncoder(nn.Module):
                 f"model.encoder_dtype: unknown {dtype!r}; known: {list(ENCODER_DTYPES)}"
             )
         self.dtype = ENCODER_DTYPES[dtype]
+        if kind != "patch" and patch_channels is not None:
+            # a width the conv stack has no use for would otherwise be ignored in silence
+            raise ValueError(
+                f"model.patch_channels={patch_channels} sets the patch encoder's width; "
+                f"model.encoder={kind} has none: leave it null (conf/model/{kind}.yaml does)"
+            )
+        patch_channels = 32 if patch_channels is None else patch_channels
         if patch_channels < 1:
             raise ValueError(f"model.patch_channels must be >= 1, got {patch_channels}")
         self.frames = frames

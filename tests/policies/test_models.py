@@ -3,7 +3,7 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from giveway.config import ModelConfig
 from giveway.env import GiveWayEnv
-from giveway.policies.models import OccupancyEncoder, make_actor, make_critic
+from giveway.policies.models import ConvStack, OccupancyEncoder, make_actor, make_critic
 
 
 def test_encoders_map_80x80_to_64_features():
@@ -34,6 +34,27 @@ def test_encoder_rejects_bad_dtype_and_channels():
         OccupancyEncoder(dtype="float16x")
     with pytest.raises(ValueError, match="patch_channels"):
         OccupancyEncoder(patch_channels=0)
+
+
+def test_patch_channels_under_conv_is_an_error_not_ignored():
+    import os
+
+    import pytest
+    from hydra import compose, initialize_config_dir
+
+    from giveway.config import structured
+    from giveway.policies.models import AgentFeatures
+
+    with pytest.raises(ValueError, match="patch_channels=16.*encoder=conv"):
+        OccupancyEncoder("conv", patch_channels=16)
+    conf = os.path.join(os.path.dirname(__file__), "..", "..", "conf")
+    with initialize_config_dir(config_dir=os.path.abspath(conf), version_base="1.3"):
+        conv = compose("config", overrides=["model=conv"]).model
+        wide = compose("config", overrides=["model=conv", "model.patch_channels=16"]).model
+    assert conv.patch_channels is None
+    assert isinstance(AgentFeatures(structured(ModelConfig, conv, "model")).encoder.body, ConvStack)
+    with pytest.raises(ValueError, match="patch_channels"):
+        AgentFeatures(structured(ModelConfig, wide, "model"))
 
 
 def test_patch_channels_sets_the_embedding_width():
