@@ -39,6 +39,7 @@ COLUMNS: tuple[str, ...] = (
     "eval/success",
     "time/minutes",
     "time/fps",
+    "time/eval_s",
     "train/entropy",
     "train/kl_approx",
 )

@@ -300,11 +300,13 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
                 "frames": counters["frames"],
             }
             if counters["batches"] % cfg.eval.every_batches == 0:
+                t_eval = time.perf_counter()
                 res = evaluate(policy)
                 if cfg.eval.live:  # the live actor beside the average (checks: both set)
                     live = evaluate(learner.actor)
                     res |= {k.replace("eval", "eval_live", 1): v for k, v in live.items()}
-                metrics |= res
+                # its wall clock shows in the next batch's time/minutes, not in collect_s
+                metrics |= res | {"time/eval_s": time.perf_counter() - t_eval}
                 for hook in all_hooks:
                     hook.on_evaluation_end(res)
                 if counters["target_frames"] is None and res["eval/success"] >= TARGET_SUCCESS:

@@ -58,8 +58,13 @@ def test_each_curriculum_runs_end_to_end_and_writes_csv(tmp_path, name):
         "curriculum/gap_mean",
         "time/fps",
         "eval/success",
+        "time/eval_s",
     ):
         assert scalars(run_dir, key), key
+    # the periodic evaluation's wall clock, logged where it ran (every 2nd batch here)
+    assert [s for s, _ in scalars(run_dir, "time/eval_s")] == [
+        s for s, _ in scalars(run_dir, "eval/success")
+    ]
     k = scalars(run_dir, "curriculum/k_mean")[-1][1]
     gap = scalars(run_dir, "curriculum/gap_mean")[-1][1]
     assert (k > 0) == name.startswith("bootstrap")
