@@ -192,8 +192,8 @@ class ModelConfig:
     encoder: str = "patch"  # patch (8x8 patch embedding) | conv (3 x 5x5 stride-2)
     map_features: int = 64
     # features per 8 x 8 patch of the `patch` encoder: the encoder is most of an update's
-    # arithmetic (README, "Performance"), and it scales with this; null: the encoder's own
-    # (32 for `patch`), and the only value `conv` takes
+    # arithmetic (README, "Performance"), and it scales with this; null: PatchEmbedding's
+    # own (32) under `patch`, and the only value `conv` takes
     patch_channels: int | None = None
     # the encoder's arithmetic: float32 | bfloat16 (torch.autocast; ~2x on CPUs with native
     # bf16 such as AVX512-BF16, slower where it is emulated). Heads, log-probs and the loss

@@ -105,14 +105,12 @@ class OccupancyEncoder(nn.Module):
                 f"model.patch_channels={patch_channels} sets the patch encoder's width; "
                 f"model.encoder={kind} has none: leave it null (conf/model/{kind}.yaml does)"
             )
-        patch_channels = 32 if patch_channels is None else patch_channels
-        if patch_channels < 1:
+        if patch_channels is not None and patch_channels < 1:
             raise ValueError(f"model.patch_channels must be >= 1, got {patch_channels}")
         self.frames = frames
-        if kind == "patch":
-            self.body: nn.Module = PatchEmbedding(
-                channels=patch_channels, map_size=map_size, frames=frames
-            )
+        if kind == "patch":  # null: PatchEmbedding's own width
+            width = {} if patch_channels is None else {"channels": patch_channels}
+            self.body: nn.Module = PatchEmbedding(map_size=map_size, frames=frames, **width)
         else:
             self.body = ConvStack(map_size, frames=frames)
         self.head = nn.Sequential(nn.Linear(self.body.out_features, features), nn.ReLU())
