@@ -98,6 +98,10 @@ def load_policy(
     policy trained on other observation shapes, naming both."""
     state = _read(path)
     model = _trained(state, "model")
+    if model.get("encoder") == "conv" and model.get("patch_channels") is not None:
+        # files saved before session 46 recorded the patch width under `conv` too, where the
+        # encoder never read it; the width is an error only where someone sets it
+        model = {**model, "patch_channels": None}
     obs = state.get("observation", OBSERVATION)
     spec = env.observation_spec["agents", "observation"]
     here = {

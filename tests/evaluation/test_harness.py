@@ -130,6 +130,28 @@ def test_learned_policy_from_a_checkpoint_and_a_wrong_shape(tmp_path, quiet_env)
         load_policy(tmp_path / "missing.pt", env)
 
 
+def test_a_conv_policy_saved_with_the_old_patch_width_loads(tmp_path, quiet_env):
+    """Before session 46 every config carried `patch_channels: 32`, also under `conv`, which
+    has no patch width; such a file loads and acts, though the field is now an error to set."""
+    import torch
+
+    from giveway.config import ModelConfig
+    from giveway.policies.learned import load_policy
+    from giveway.policies.models import make_actor
+
+    env = quiet_env(num_envs=1, num_robots=2, gap_width=1.5)
+    actor = make_actor(ModelConfig(encoder="conv"), env.full_action_spec, 2)
+    with torch.no_grad():
+        actor(env.fake_tensordict()[..., 0].clone())
+    old = tmp_path / "conv.pt"
+    state = {"format": "giveway-policy-1", "actor": actor.state_dict()}
+    state |= {"model": {"encoder": "conv", "patch_channels": 32}}
+    state |= {"env": {"raster_resolution": env.cfg.raster_resolution}}
+    torch.save(state, old)
+    td = env.reset()
+    assert load_policy(old, env)(td)["agents", "action"].shape == (1, 2, 2)
+
+
 def test_a_policy_evaluated_on_another_raster_than_its_own_says_so(tmp_path, quiet_env):
     """A policy trained at env.raster_resolution=0.025 passes 0.85 m in 100 % on its raster and
     51 % on 0.05 (results/probes/README.md, session 18): the file keeps its raster and a
