@@ -43,6 +43,9 @@ COLUMNS: tuple[str, ...] = (
     "train/entropy",
     "train/kl_approx",
 )
+# Logged only by runs that ask for them (`eval.noisy`, `eval.live`): exported when present, so
+# a noise step's CSV keeps the evaluation it was run for and other CSVs gain no empty columns
+OPTIONAL_EVALS: tuple[str, ...] = ("eval_noisy/success", "eval_live/success")
 DIGITS = 5  # significant digits in exported files: plenty for curves, keeps files small
 
 
@@ -147,11 +150,13 @@ def export_run(
     run_dir: RunDirs, out_csv: str | Path, columns: Sequence[str] = COLUMNS, splits: bool = True
 ) -> Path:
     """Write `columns` of `load_run(run_dir)` (one dir or a chain) as one CSV with a header,
-    followed (`splits`) by the per-kind columns the run logged (`split_columns`); a column the
-    run did not log stays empty, values keep DIGITS significant digits (frames exact). Rows
-    where none of the chosen columns was logged are dropped."""
+    followed by the OPTIONAL_EVALS the run logged and (`splits`) its per-kind columns
+    (`split_columns`); a column the run did not log stays empty, values keep DIGITS
+    significant digits (frames exact). Rows where none of the chosen columns was logged are
+    dropped."""
     table = load_run(run_dir)
     columns = list(columns)
+    columns += [c for c in OPTIONAL_EVALS if c in table and c not in columns]
     if splits:
         columns += [c for c in split_columns(table) if c not in columns]
     if "frames" not in columns:
@@ -239,10 +244,12 @@ def stretches(table: dict[str, np.ndarray], every: int) -> list[dict[str, float]
 
 def evaluations(table: dict[str, np.ndarray], since: int = 0) -> list[dict[str, float]]:
     """One row per periodic evaluation after env-step `since`: its env-step, minutes and
-    success, and the mean of each training share (per kind too) over the batches since the
+    success (and, where logged, the noisy and live evaluations' as "eval_noisy", "eval_live"),
+    and the mean of each training share (per kind too) over the batches since the
     evaluation before it: what the policy did in training while the evaluation moved."""
     frames = table["frames"]
     ev = table.get("eval/success", np.full(len(frames), np.nan))
+    extra = {c.split("/")[0]: table[c] for c in OPTIONAL_EVALS if c in table}
     shares = [*_SHARES, *split_columns(table)]
     rows, prev = [], -1
     for i in np.flatnonzero(np.isfinite(ev)):
@@ -255,6 +262,7 @@ def evaluations(table: dict[str, np.ndarray], since: int = 0) -> list[dict[str, 
                 "frames": float(frames[i]),
                 "minutes": _stat(_logged(table, "time/minutes", inside), lambda v: v[-1]),
                 "eval": float(ev[i]),
+                **{name: float(col[i]) for name, col in extra.items()},
                 **{key: _stat(_logged(table, key, inside), np.mean) for key in shares},
             }
         )
@@ -323,8 +331,11 @@ def stretches_markdown(rows: Sequence[dict[str, float]]) -> str:
 def evaluations_markdown(rows: Sequence[dict[str, float]]) -> str:
     """`evaluations` as a Markdown table."""
 
-    def cells(r: dict[str, float]) -> list[str]:
-        return [f"{r['frames'] / 1e6:.2f} M", _num(r["minutes"], 1), f"{r['eval']:.1f}", _shares(r)]
+    extra = [c.split("/")[0] for c in OPTIONAL_EVALS if rows and c.split("/")[0] in rows[0]]
 
-    columns = ("env-steps", "minutes", "eval (%)")
+    def cells(r: dict[str, float]) -> list[str]:
+        evals = [f"{r['eval']:.1f}", *(_num(r[name], 1) for name in extra)]
+        return [f"{r['frames'] / 1e6:.2f} M", _num(r["minutes"], 1), *evals, _shares(r)]
+
+    columns = ("env-steps", "minutes", "eval (%)", *(f"{n.replace('_', ' ')} (%)" for n in extra))
     return _markdown([*columns, "training since: goal / RC / OC / TO / stuck (%)"], rows, cells)

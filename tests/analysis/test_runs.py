@@ -236,3 +236,25 @@ def test_run_table_prints_stretches_or_evaluations(mixed_run, capsys):
     assert len(capsys.readouterr().out.splitlines()) == 3  # header, rule, one evaluation
     with pytest.raises(SystemExit):
         mod.main([str(mixed_run.parent / "nothing")])
+
+
+def test_a_noise_steps_noisy_evaluation_is_exported_and_tabled(run_dir, tmp_path):
+    """`eval.noisy` runs log `eval_noisy/success`: it must survive the export (the noise
+    steps' CSVs are how their periodic noisy evaluation is read later) and show in --evals,
+    while a run without it gains no empty column."""
+    from giveway.analysis.runs import evaluations, evaluations_markdown
+
+    assert "eval_noisy/success" not in next(
+        csv.reader(export_run(run_dir, tmp_path / "a.csv").open())
+    )
+    _write(run_dir, "eval_noisy/success", [(8192, 40.0)])
+    out = export_run(run_dir, tmp_path / "n.csv")
+    header = next(csv.reader(out.open()))
+    assert header[: len(COLUMNS)] == list(COLUMNS) and header[len(COLUMNS)] == "eval_noisy/success"
+    back = read_csv(out)
+    np.testing.assert_array_equal(back["eval_noisy/success"], [np.nan, 40.0, np.nan, np.nan])
+    rows = evaluations(back)
+    assert [(r["eval"], r["eval_noisy"]) for r in rows] == [(10.0, 40.0)]
+    lines = evaluations_markdown(rows).splitlines()
+    assert "| eval (%) | eval noisy (%) |" in lines[0]
+    assert lines[2].startswith("| 0.01 M | 0.1 | 10.0 | 40.0 |")
