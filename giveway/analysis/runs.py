@@ -45,7 +45,11 @@ COLUMNS: tuple[str, ...] = (
 )
 # Logged only by runs that ask for them (`eval.noisy`, `eval.live`): exported when present, so
 # a noise step's CSV keeps the evaluation it was run for and other CSVs gain no empty columns
-OPTIONAL_EVALS: tuple[str, ...] = ("eval_noisy/success", "eval_live/success")
+# (short name in `evaluations` rows: column)
+OPTIONAL_EVALS: dict[str, str] = {
+    "eval_noisy": "eval_noisy/success",
+    "eval_live": "eval_live/success",
+}
 DIGITS = 5  # significant digits in exported files: plenty for curves, keeps files small
 
 
@@ -156,7 +160,7 @@ def export_run(
     dropped."""
     table = load_run(run_dir)
     columns = list(columns)
-    columns += [c for c in OPTIONAL_EVALS if c in table and c not in columns]
+    columns += [c for c in OPTIONAL_EVALS.values() if c in table and c not in columns]
     if splits:
         columns += [c for c in split_columns(table) if c not in columns]
     if "frames" not in columns:
@@ -249,7 +253,7 @@ def evaluations(table: dict[str, np.ndarray], since: int = 0) -> list[dict[str, 
     evaluation before it: what the policy did in training while the evaluation moved."""
     frames = table["frames"]
     ev = table.get("eval/success", np.full(len(frames), np.nan))
-    extra = {c.split("/")[0]: table[c] for c in OPTIONAL_EVALS if c in table}
+    extra = {name: table[c] for name, c in OPTIONAL_EVALS.items() if c in table}
     shares = [*_SHARES, *split_columns(table)]
     rows, prev = [], -1
     for i in np.flatnonzero(np.isfinite(ev)):
@@ -331,7 +335,7 @@ def stretches_markdown(rows: Sequence[dict[str, float]]) -> str:
 def evaluations_markdown(rows: Sequence[dict[str, float]]) -> str:
     """`evaluations` as a Markdown table."""
 
-    extra = [c.split("/")[0] for c in OPTIONAL_EVALS if rows and c.split("/")[0] in rows[0]]
+    extra = [name for name in OPTIONAL_EVALS if rows and name in rows[0]]
 
     def cells(r: dict[str, float]) -> list[str]:
         evals = [f"{r['eval']:.1f}", *(_num(r[name], 1) for name in extra)]
