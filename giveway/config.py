@@ -262,6 +262,10 @@ class AlgoConfig:
     # each robot's optimiser reward is the robots' mean (a cooperative objective; the SPEC's
     # rewards are per robot, so this is a reported deviation, off by default)
     team_reward: bool = False
+    # ours, off (0): the weight of an auxiliary loss teaching the actor's map encoder where the
+    # gap is, from the training env's ground truth (`giveway/training/aux_gap.py`; training
+    # only: the shipped actor reads its own map as before)
+    aux_gap_coeff: float = 0.0
     collector: str = "single"  # single | multi_sync (worker processes)
     workers: int = 2  # for multi_sync
     torch_threads: int = 2

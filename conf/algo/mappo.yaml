@@ -25,6 +25,7 @@ value_norm: false       # RunningValueNorm inside MAPPOLoss
 normalize_advantage: true  # standardise advantages per robot over each minibatch (MAPPOLoss's default)
 actor_ema: null         # decay a batch of a moving average of the actor's weights: what the evaluation, best.pt and ship use (null: off)
 team_reward: true       # optimiser reward = the robots' mean: the yielder shares the leader's arrival (a reported deviation; logs keep per-robot SPEC rewards)
+aux_gap_coeff: 0.0       # ours, off: an auxiliary loss teaching the actor's map encoder the gap's position (privileged labels, training only; giveway/training/aux_gap.py)
 collector: single        # single | multi_sync
 workers: 2
 torch_threads: 2

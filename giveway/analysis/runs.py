@@ -50,6 +50,8 @@ OPTIONAL_EVALS: dict[str, str] = {
     "eval_noisy": "eval_noisy/success",
     "eval_live": "eval_live/success",
 }
+# Logged only by runs with the option on (`algo.aux_gap_coeff`): exported when present
+OPTIONAL_TRAIN: tuple[str, ...] = ("train/aux_gap_lat_cm", "train/aux_gap_mse")
 DIGITS = 5  # significant digits in exported files: plenty for curves, keeps files small
 
 
@@ -154,13 +156,14 @@ def export_run(
     run_dir: RunDirs, out_csv: str | Path, columns: Sequence[str] = COLUMNS, splits: bool = True
 ) -> Path:
     """Write `columns` of `load_run(run_dir)` (one dir or a chain) as one CSV with a header,
-    followed by the OPTIONAL_EVALS the run logged and (`splits`) its per-kind columns
-    (`split_columns`); a column the run did not log stays empty, values keep DIGITS
-    significant digits (frames exact). Rows where none of the chosen columns was logged are
-    dropped."""
+    followed by the OPTIONAL_EVALS and OPTIONAL_TRAIN columns the run logged and (`splits`)
+    its per-kind columns (`split_columns`); a column the run did not log stays empty, values
+    keep DIGITS significant digits (frames exact). Rows where none of the chosen columns was
+    logged are dropped."""
     table = load_run(run_dir)
     columns = list(columns)
     columns += [c for c in OPTIONAL_EVALS.values() if c in table and c not in columns]
+    columns += [c for c in OPTIONAL_TRAIN if c in table and c not in columns]
     if splits:
         columns += [c for c in split_columns(table) if c not in columns]
     if "frames" not in columns:

@@ -54,6 +54,8 @@ def check(cfg: TrainConfig) -> None:
             f"algo.lr_at_target={a.lr_at_target}: must be > 0, with algo.lr_schedule=constant "
             "(an adaptive schedule sets its own rate)"
         )
+    if a.aux_gap_coeff < 0:
+        raise ValueError(f"algo.aux_gap_coeff={a.aux_gap_coeff}: must be >= 0 (0: off)")
     if a.lr_at_target_after < 0:
         raise ValueError(f"algo.lr_at_target_after={a.lr_at_target_after}: must be >= 0")
     if a.lr_schedule == "kl_adaptive" and not (

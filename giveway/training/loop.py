@@ -162,8 +162,11 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
     command line) is kept with the commit in `run.json` and in every checkpoint."""
     cfg = structured(TrainConfig, config, "config")
     check(cfg)
-    cfg.env = replace(  # the prior runs inside the env; the critic may read its weight
-        cfg.env, privileged_info=False, prior_weight_obs=cfg.model.critic_prior_weight
+    cfg.env = replace(  # the prior runs inside the env; the critic may read its weight; the
+        # gap-position loss reads the robots' true poses (the actor never does)
+        cfg.env,
+        privileged_info=cfg.algo.aux_gap_coeff > 0,
+        prior_weight_obs=cfg.model.critic_prior_weight,
     )
     _STOP.clear()
     torch.manual_seed(cfg.seed)
@@ -244,6 +247,7 @@ def train(config: Any, hooks: Sequence[Hook] = (), command: str | None = None) -
                 "optimizer": learner.optimizer.state_dict(),
                 "actor": policy.state_dict(),  # what evaluation and ship read
                 "actor_ema": average.state_dict() if average is not None else None,
+                "aux_gap": learner.aux.checkpoint_state() if learner.aux is not None else None,
                 "curriculum": curriculum.state_dict(),
                 "hooks": [hook.state_dict() for hook in hooks],
                 "counters": counters,

@@ -20,6 +20,7 @@ from torchrl.objectives.multiagent import MAPPOLoss
 
 from giveway.config import AlgoConfig, ModelConfig
 from giveway.policies.models import make_actor, make_critic
+from giveway.training.aux_gap import GapProbe
 
 VALUE = ("agents", "state_value")  # the critic's output, the loss's and GAE's value key
 
@@ -31,6 +32,7 @@ class Learner:
     loss: MAPPOLoss
     optimizer: torch.optim.Optimizer
     buffer: ReplayBuffer
+    aux: GapProbe | None = None  # `algo.aux_gap_coeff` > 0: the encoder's gap-position loss
 
 
 def make_learner(model: ModelConfig, algo: AlgoConfig, env: EnvBase) -> Learner:
@@ -71,7 +73,8 @@ def make_learner(model: ModelConfig, algo: AlgoConfig, env: EnvBase) -> Learner:
         sampler=SamplerWithoutReplacement(),
         batch_size=max(1, algo.minibatch_size // env.num_robots),
     )
-    return Learner(actor, critic, loss, optimizer, buffer)
+    aux = GapProbe(actor, algo.aux_gap_coeff) if algo.aux_gap_coeff > 0 else None
+    return Learner(actor, critic, loss, optimizer, buffer, aux)
 
 
 def set_constants(loss: MAPPOLoss, algo: AlgoConfig) -> None:
@@ -137,16 +140,26 @@ def update(learner: Learner, batch: Any, algo: AlgoConfig) -> dict[str, float]:
     learner.buffer.extend(batch.exclude("next").reshape(-1))
     n_mb = max(1, batch.numel() // learner.buffer.batch_size)
     sums = dict.fromkeys(LOSS_KEYS, 0.0)
-    steps, kl, grad_norm = 0, 0.0, 0.0
+    aux_sums: dict[str, float] = {}
+    aux_steps, steps, kl, grad_norm = 0, 0, 0.0, 0.0
     for _ in range(algo.epochs):
         for _ in range(n_mb):
-            out = learner.loss(learner.buffer.sample())
+            sample = learner.buffer.sample()
+            out = learner.loss(sample)
             total = out["loss_objective"] + out["loss_critic"] + out["loss_entropy"]
+            if learner.aux is not None:  # its gradient reaches the actor's encoder too
+                aux_loss, aux_out = learner.aux.loss(sample)
+                total = total + aux_loss
+                for k, v in aux_out.items():
+                    aux_sums[k] = aux_sums.get(k, 0.0) + v
+                aux_steps += bool(aux_out)  # a minibatch with no robot on the approach: none
             learner.optimizer.zero_grad(set_to_none=True)
             total.backward()
             norm = torch.nn.utils.clip_grad_norm_(learner.loss.parameters(), algo.max_grad_norm)
             grad_norm += float(norm)  # before clipping: above max_grad_norm, the step was cut
             learner.optimizer.step()
+            if learner.aux is not None:
+                learner.aux.step()
             steps += 1
             for k in LOSS_KEYS:
                 sums[k] += float(out[k].detach().mean()) if k in out.keys() else 0.0
@@ -159,6 +172,7 @@ def update(learner: Learner, batch: Any, algo: AlgoConfig) -> dict[str, float]:
             continue
         break
     out_metrics = {f"train/{k}": v / steps for k, v in sums.items()}
+    out_metrics |= {f"train/{k}": v / aux_steps for k, v in aux_sums.items()}
     out_metrics["train/grad_norm"] = grad_norm / steps
     out_metrics["train/epochs_run"] = steps / n_mb
     out_metrics["train/lr"] = learner.optimizer.param_groups[0]["lr"]

@@ -127,6 +127,8 @@ def restore(
         else:
             raise ValueError(f"model.map_history {was} -> {now}: only 1 -> N widens")
         set_constants(learner.loss, cfg.algo)  # the state dict carried the checkpoint's
+        if learner.aux is not None and resume.get("aux_gap") is not None:
+            learner.aux.load_checkpoint_state(resume["aux_gap"])  # else a fresh head
         if cfg.resume_curriculum:
             curriculum.load_state_dict(resume["curriculum"])
         for i, hook in enumerate(hooks):

@@ -335,6 +335,7 @@ def test_executed_action_is_mixed_but_ppo_stores_the_policys(tmp_path):
         (["algo.lr_schedule=kl_adaptive", "algo.lr_min=1e-2"], "kl_adaptive needs"),
         (["eval.every_batches=0"], "eval.every_batches=0: must be >= 1"),
         (["algo.actor_ema=1.0"], "algo.actor_ema=1.0: a decay in (0, 1)"),
+        (["algo.aux_gap_coeff=-1"], "algo.aux_gap_coeff=-1.0: must be >= 0"),
         (["eval.live=true"], "eval.live=true compares the live actor"),
         (["curriculum.gap.fine_step=0"], "curriculum.gap.coarse_step and .fine_step must be > 0"),
         (["env=road", "env.gap_offset=0.9"], "curriculum.gap visits 2.0 m, which does not fit"),
