@@ -28,11 +28,13 @@ from giveway.sim.occupancy import OccupancyMapper
 WORLDS, POSES = 600, 60  # scenes, robot poses per scene
 
 
-def dataset(seed: int) -> tuple[torch.Tensor, torch.Tensor]:
+def draws(seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The probe's scenes and poses: maps [W * P, 80, 80] uint8, poses [W, P, 3] (x, y, yaw)
+    and gap offsets [W, 1]."""
     rng = np.random.default_rng(seed)
     m = OccupancyMapper(WORLDS, (-6.0, 4.0, -3.1, 3.1), world_resolution=0.025)
     poses = np.zeros((WORLDS, POSES, 3))
-    target = np.zeros((WORLDS, POSES))
+    offsets = np.zeros((WORLDS, 1))
     for w in range(WORLDS):
         width = rng.uniform(3.75, 5.25)
         gap = rng.uniform(0.85, 1.0)
@@ -43,11 +45,16 @@ def dataset(seed: int) -> tuple[torch.Tensor, torch.Tensor]:
         e = rng.uniform(-0.5, 0.5, POSES)
         y = np.clip(off + e, -width / 2 + 0.5, width / 2 - 0.5)
         poses[w] = np.stack([x, y, rng.uniform(-0.3, 0.3, POSES)], 1)
-        target[w] = y - off
+        offsets[w] = off
     occ = m._lookup(poses, m._world_base)  # [W, P, 80, 80], no other robot drawn
-    return torch.from_numpy(occ.reshape(-1, 80, 80).copy()), torch.tensor(
-        target.reshape(-1), dtype=torch.float32
-    )
+    return occ.reshape(-1, 80, 80).copy(), poses, offsets
+
+
+def dataset(seed: int) -> tuple[torch.Tensor, torch.Tensor]:
+    """Maps and the robot's lateral offset from the gap's centre line (m)."""
+    occ, poses, offsets = draws(seed)
+    target = poses[..., 1] - offsets
+    return torch.from_numpy(occ), torch.tensor(target.reshape(-1), dtype=torch.float32)
 
 
 def main(

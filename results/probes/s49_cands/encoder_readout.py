@@ -14,42 +14,28 @@ python results/probes/s49_cands/encoder_readout.py NAME=CHECKPOINT ...
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
-import numpy as np
 import torch
 
 from giveway.policies.models import OccupancyEncoder
-from giveway.sim.geometry import Scene
-from giveway.sim.occupancy import OccupancyMapper
 from giveway.training.aux_gap import gap_targets
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "s48_cands"))
+from gap_regression import draws  # noqa: E402
+
 PREFIX = "module.0.module.0.module.encoder."
-WORLDS, POSES = 600, 60  # scenes, robot poses per scene
 
 
 def dataset(seed: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-    """`gap_regression.dataset`'s draws (the same maps): maps, world-frame lateral offset,
+    """`gap_regression.draws` (the same maps): maps, the world-frame lateral offset and the
     robot-frame lateral position of the gap centre."""
-    rng = np.random.default_rng(seed)
-    m = OccupancyMapper(WORLDS, (-6.0, 4.0, -3.1, 3.1), world_resolution=0.025)
-    poses = np.zeros((WORLDS, POSES, 3))
-    offsets = np.zeros((WORLDS, 1))
-    for w in range(WORLDS):
-        width = rng.uniform(3.75, 5.25)
-        gap = rng.uniform(0.85, 1.0)
-        room = width / 2 - gap / 2 - 0.2
-        off = float(np.clip(rng.uniform(-0.6, 0.6), -room, room))
-        m.draw_scene(w, Scene("tunnel", width, gap, off, rng.uniform(0.1, 0.5), -5.5, 3.5))
-        x = -rng.uniform(1.0, 3.5, POSES)
-        e = rng.uniform(-0.5, 0.5, POSES)
-        y = np.clip(off + e, -width / 2 + 0.5, width / 2 - 0.5)
-        poses[w] = np.stack([x, y, rng.uniform(-0.3, 0.3, POSES)], 1)
-        offsets[w] = off
-    occ = m._lookup(poses, m._world_base)  # [W, P, 80, 80], no other robot drawn
-    pose, off = torch.tensor(poses, dtype=torch.float32), torch.tensor(offsets, dtype=torch.float32)
+    occ, poses, offsets = draws(seed)
+    pose = torch.tensor(poses, dtype=torch.float32)
+    off = torch.tensor(offsets, dtype=torch.float32)
     world = (pose[..., 1] - off).reshape(-1)
     robot = gap_targets(pose, off)[0][..., 1].reshape(-1)
-    return torch.from_numpy(occ.reshape(-1, 80, 80).copy()), world, robot
+    return torch.from_numpy(occ), world, robot
 
 
 def encoder_of(path: str | None) -> OccupancyEncoder:
