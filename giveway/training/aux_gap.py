@@ -63,7 +63,7 @@ class GapProbe(nn.Module):
         pred = self.head(self._encoder[0](sample[OCCUPANCY][near]))
         diff = pred - target[near] * self.scale
         mse = (diff**2).mean()
-        lateral_cm = 100.0 * float((diff[:, 1].detach() / SCALE[1]).abs().median())
+        lateral_cm = 100.0 * float((diff[:, 1].detach() / self.scale[1]).abs().median())
         return self.coeff * mse, {"aux_gap_mse": float(mse.detach()), "aux_gap_lat_cm": lateral_cm}
 
     def step(self) -> None:

@@ -6,7 +6,10 @@ import math
 import torch
 
 from giveway.analysis.runs import export_run, read_csv
-from giveway.training.aux_gap import gap_targets
+from giveway.config import ModelConfig
+from giveway.env import GiveWayEnv
+from giveway.policies.models import make_actor
+from giveway.training.aux_gap import GapProbe, gap_targets
 from giveway.training.checkpoint import load_checkpoint
 from giveway.training.loop import train
 from tests.training.test_train import cfg, scalars
@@ -25,6 +28,24 @@ def test_the_gap_centre_is_given_in_each_robots_frame_on_the_approach_only():
     # turned left by 90 degrees: the gap 2 m ahead in the world is 2 m to the robot's right
     assert torch.allclose(target[0, 1], torch.tensor([0.5, -2.0]), atol=1e-6)
     assert near.tolist() == [[True, True], [False, False]]
+
+
+def test_its_gradient_reaches_the_encoder_and_its_head_not_the_actors_heads():
+    env = GiveWayEnv(num_envs=1, gap_width=0.85, privileged_info=True, seed=0)
+    env.reset()
+    env.place(0, [[-2.0, 0.6, 0.0], [-2.0, -0.6, 0.0]])  # on the approach, 2 m before the gap
+    td = env.observation()
+    env.close()
+    actor = make_actor(ModelConfig(), env.full_action_spec, env.num_robots)
+    actor(td.clone())  # materialise lazy shapes
+    probe = GapProbe(actor, coeff=1.0)
+    loss, out = probe.loss(td)
+    assert out and loss > 0
+    loss.backward()
+    grads = {n: p.grad for n, p in actor.named_parameters()}
+    assert all(g is not None and g.abs().sum() > 0 for n, g in grads.items() if "encoder" in n)
+    assert all(g is None for n, g in grads.items() if "encoder" not in n)
+    assert probe.head.weight.grad.abs().sum() > 0
 
 
 def test_the_loss_trains_the_encoder_and_its_head_and_resumes_with_them(tmp_path):
