@@ -300,6 +300,7 @@ class GiveWayEnv(EnvBase):
         self.noisy = np.ones(n, dtype=bool)  # this episode has the profile's noise
         self.false_positive = np.zeros(n)
         self.gap = np.zeros((n, 2), dtype=np.float32)  # width, offset of each slot's scene
+        self.wall = np.zeros(n, dtype=np.float32)  # the gap wall's thickness, each slot's scene
         self.layout_index = np.zeros(n, dtype=np.int64)  # LAYOUTS index of each slot's scene
         # the randomisation share each slot's episode was drawn at: the `randomisation` slot
         # parameter at reset, or -1 where `env.randomised_fraction` kept it nominal
@@ -324,6 +325,7 @@ class GiveWayEnv(EnvBase):
         info = Composite(
             gap_width=Unbounded((n, 1)),
             gap_offset=Unbounded((n, 1)),
+            wall_thickness=Unbounded((n, 1)),  # the gap wall's (x = +-thickness / 2)
             # the `randomisation` slot parameter this episode was drawn at (an episode outside
             # env.randomised_fraction drew none of it): the randomisation curriculum's record
             randomisation=Unbounded((n, 1)),
@@ -460,6 +462,7 @@ class GiveWayEnv(EnvBase):
             self.mapper.draw_scene(e, scene, road_outer=8.0)
             self.scenes[e] = scene
             self.gap[e] = (scene.gap_width, scene.gap_offset)
+            self.wall[e] = scene.wall_thickness
             self.layout_index[e] = LAYOUTS.index(scene.layout)
         poses, goals = draw_episode(
             rng,
@@ -682,6 +685,7 @@ class GiveWayEnv(EnvBase):
             "info": {
                 "gap_width": t(self.gap[:, 0:1].copy()),
                 "gap_offset": t(self.gap[:, 1:2].copy()),
+                "wall_thickness": t(self.wall[:, None].copy()),
                 "randomisation": t(self.share[:, None].copy()),
                 "layout": t(self.layout_index[:, None].copy()),
                 "time": t((self.steps * self.dt)[:, None].astype(np.float32)),

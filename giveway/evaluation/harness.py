@@ -25,7 +25,7 @@ from giveway.config import EnvConfig, EvaluationConfig, PolicyConfig, RewardConf
 from giveway.env import GiveWayEnv
 from giveway.evaluation.metrics import Trial, summarise
 from giveway.policies.registry import make_policy
-from giveway.sim.geometry import footprint_clearance
+from giveway.sim.geometry import LAYOUTS, footprint_clearance, opening_clearance
 
 Policy = Callable[[TensorDictBase], TensorDictBase]
 
@@ -45,6 +45,18 @@ def _clearance(pose: np.ndarray) -> np.ndarray:
         for j in range(i + 1, r):
             out = np.minimum(out, footprint_clearance(pose[:, i], pose[:, j]))
     return out
+
+
+def _opening(pose: np.ndarray, info: TensorDictBase) -> np.ndarray:
+    """Tightest clearance of any robot to the gap's edges inside the gap wall, per env [E]
+    (inf while none is in it, and on the road, which has no gap wall)."""
+    width = info["gap_width"].numpy()[:, 0].astype(float)
+    centre = info["gap_offset"].numpy()[:, 0].astype(float)
+    half_wall = info["wall_thickness"].numpy()[:, 0].astype(float) / 2
+    lo, hi = (centre - width / 2)[:, None], (centre + width / 2)[:, None]
+    right, left = opening_clearance(pose, lo, hi, half_wall[:, None])  # [E, R]
+    out = np.minimum(right, left).min(1)
+    return np.where(info["layout"].numpy()[:, 0] == LAYOUTS.index("tunnel"), out, np.inf)
 
 
 @torch.no_grad()
@@ -73,11 +85,13 @@ def run_trials(
     quota, seen = quotas(trials, n), np.zeros(n, dtype=np.int64)
     out: list[Trial] = []
     min_sep = np.full(n, math.inf)
+    opening = np.full(n, math.inf)
     frames: list[list[dict[str, np.ndarray]]] = [[] for _ in range(n)]
 
     def start(td: TensorDictBase, slots: np.ndarray) -> None:
         pose = td["agents", "info", "pose"].numpy()
         min_sep[slots] = _clearance(pose[slots])
+        opening[slots] = _opening(pose, td["info"])[slots]
         for e in slots:
             frames[e] = []
 
@@ -103,6 +117,7 @@ def run_trials(
             info = step["agents", "info"]
             pose = info["pose"].numpy()
             min_sep[:] = np.minimum(min_sep, _clearance(pose))
+            opening[:] = np.minimum(opening, _opening(pose, step["info"]))
             if record:
                 prev = td["agents", "info"]
                 for e in np.flatnonzero(seen < quota):
@@ -120,6 +135,7 @@ def run_trials(
                     timeout=bool(step["truncated"][e]),
                     ttg=[float(t) for t in info["time_to_goal"][e, :, 0]],
                     min_separation=float(min_sep[e]),
+                    opening_clearance=float(opening[e]),
                     trajectory=_stack(frames[e]) if record else None,
                 )
                 seen[e] += 1

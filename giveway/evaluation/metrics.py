@@ -7,7 +7,10 @@ cut at the time limit. The leader is the first robot to reach its goal, the foll
 (the second, with two robots); their times to goal, mean and sample std (ddof = 1), and the
 follower's delay TTG_F - TTG_L are over successful trials only. `min_separation` is a trial's
 smallest footprint clearance between any two robots (the SAT separating distance: 0 or less
-at contact), averaged over all trials.
+at contact), averaged over all trials. `opening_clearance` is a trial's tightest clearance of
+any robot to the gap's edges while inside the gap wall (`sim.geometry.opening_clearance`:
+position and heading in one number; 0.035 m a side for a centred, straight robot at 0.85 m);
+its row value is the median over successful trials, how much room the clean passes left.
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ ROW_FIELDS = (
     "ttg_follower_std",
     "follower_delay_mean",
     "min_separation_mean",
+    "opening_clearance_median",
 )
 
 
@@ -45,6 +49,7 @@ class Trial:
     timeout: bool
     ttg: list[float]
     min_separation: float = math.inf  # inf with a single robot
+    opening_clearance: float = math.inf  # inf when no robot entered a gap wall (the road)
     trajectory: dict[str, np.ndarray] | None = field(default=None, repr=False)
 
     @property
@@ -61,6 +66,8 @@ class Trial:
         out["ttg"] = [None if math.isnan(t) else t for t in self.ttg]
         if not math.isfinite(self.min_separation):  # one robot: no pair to measure
             out["min_separation"] = None
+        if not math.isfinite(self.opening_clearance):
+            out["opening_clearance"] = None
         return out
 
 
@@ -81,6 +88,7 @@ def summarise(gap: float, trials: list[Trial]) -> dict:
     foll_m, foll_s = _mean_std(foll)
     delay, _ = _mean_std([f - lead for f, lead in zip(foll, lead, strict=True)])
     seps = [t.min_separation for t in trials if math.isfinite(t.min_separation)]
+    room = [t.opening_clearance for t in ok if math.isfinite(t.opening_clearance)]
     return {
         "gap": float(gap),
         "trials": len(trials),
@@ -94,4 +102,5 @@ def summarise(gap: float, trials: list[Trial]) -> dict:
         "ttg_follower_std": foll_s,
         "follower_delay_mean": delay,
         "min_separation_mean": float(np.mean(seps)) if seps else None,
+        "opening_clearance_median": float(np.median(room)) if room else None,
     }

@@ -184,3 +184,34 @@ def footprint_clearance(pose_a: np.ndarray, pose_b: np.ndarray) -> np.ndarray:
             sep = np.maximum(pb.min(-1) - pa.max(-1), pa.min(-1) - pb.max(-1))
             best = np.maximum(best, sep)
     return best
+
+
+def opening_clearance(
+    pose: np.ndarray, lo: np.ndarray, hi: np.ndarray, half_thickness: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """How close each footprint [..., 3] comes to the opening's right (`lo`) and left (`hi`)
+    edges [...] where it lies inside the gap wall's slab |x| <= `half_thickness` [...]:
+    (min y - lo, hi - max y) of the footprint clipped to the slab, exact (a convex polygon's
+    extremes there are its corners inside or its edges' crossings of x = +-half_thickness).
+    +inf where no part of the footprint is in the slab; <= 0 at contact. A centred, straight
+    1.4 x 0.78 m robot in a 0.85 m gap has 0.035 m a side; a yaw inside the slab costs it
+    `half_thickness * tan(yaw)` a side and widens it by `1 / cos(yaw)`, so this one number
+    carries position and heading."""
+    c = footprint_corners(pose)  # [..., 4, 2]
+    h = np.asarray(half_thickness, dtype=float)[..., None]
+    inside = np.abs(c[..., 0]) <= h
+    ys = [np.where(inside, c[..., 1], np.nan)]
+    a, b = c, np.roll(c, -1, axis=-2)  # each edge a -> b
+    dx = b[..., 0] - a[..., 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for xb in (-h, h):
+            t = (xb - a[..., 0]) / dx
+            hit = (t >= 0) & (t <= 1) & (dx != 0)
+            ys.append(np.where(hit, a[..., 1] + t * (b[..., 1] - a[..., 1]), np.nan))
+    y = np.concatenate(ys, axis=-1)  # [..., 12]
+    seen = ~np.isnan(y).all(-1)
+    y_min = np.where(seen, np.nanmin(np.where(seen[..., None], y, 0.0), -1), np.nan)
+    y_max = np.where(seen, np.nanmax(np.where(seen[..., None], y, 0.0), -1), np.nan)
+    right = np.where(seen, y_min - np.asarray(lo, dtype=float), np.inf)
+    left = np.where(seen, np.asarray(hi, dtype=float) - y_max, np.inf)
+    return right, left

@@ -16,6 +16,7 @@ from hydra import compose, initialize_config_dir
 from giveway.config import EnvConfig, EvaluationConfig, NoiseConfig, PolicyConfig
 from giveway.evaluation.harness import evaluate, quotas, run_trials
 from giveway.policies.base import ControllerPolicy
+from giveway.policies.gap_follow import GapFollow
 from giveway.policies.rules import RR
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -312,6 +313,25 @@ def test_robustness_matrix_over_variations_with_merge(tmp_path):
     with pytest.raises(ValueError, match="variations.bad") as err:
         robustness("methods=[rr]", *small[:-2], *bad)
     assert "gap_widht" in str(err.value).splitlines()[0]  # the line the CLI prints
+
+
+def test_opening_clearance_is_the_tightest_in_the_trajectory(quiet_env):
+    from giveway.sim.geometry import opening_clearance
+
+    env = quiet_env(num_envs=2, num_robots=1, gap_width=0.85, seed=0)
+    trials = run_trials(env, ControllerPolicy(GapFollow(2, 1)), 2, record=True)
+    for t in trials:
+        pose = t.trajectory["pose"][:, 0]
+        right, left = opening_clearance(pose, -0.425, 0.425, 0.15)
+        assert t.opening_clearance == pytest.approx(min(right.min(), left.min()), abs=1e-6)
+        if t.success:  # a clean pass has room left, never more than the 3.5 cm a side
+            assert 0.0 < t.opening_clearance <= 0.035 + 1e-6
+    road = run_trials(
+        quiet_env(num_envs=1, num_robots=1, layout="road", gap_width=1.0),
+        ControllerPolicy(GapFollow(1, 1)),
+        1,
+    )
+    assert road[0].opening_clearance == float("inf")  # no gap wall on the road
 
 
 def test_one_robot_results_are_written(tmp_path):

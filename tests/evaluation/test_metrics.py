@@ -48,6 +48,16 @@ def test_no_success_leaves_times_undefined_and_single_robots_no_separation():
         summarise(1.5, [])
 
 
+def test_opening_clearance_is_the_median_of_the_clean_passes():
+    trials = [trial(), trial(), trial(), trial(success=False, oc=True)]
+    for t, room in zip(trials, (0.01, 0.02, 0.03, 0.0), strict=True):
+        t.opening_clearance = room
+    assert summarise(0.85, trials)["opening_clearance_median"] == pytest.approx(0.02)
+    never = trial()  # no robot entered a gap wall (the road): no value, and null in JSON
+    assert summarise(1.5, [never])["opening_clearance_median"] is None
+    assert never.as_dict()["opening_clearance"] is None
+
+
 def test_table1_puts_the_papers_cells_under_ours():
     res = {"method": "brw", "rows": [summarise(g, [trial()]) for g in (1.5, 1.0, 0.85)]}
     text = table1([res])

@@ -104,3 +104,33 @@ def test_collision_boxes_need_few_sizes_however_the_gap_moves_and_thickens():
         s = Scene("tunnel", 4.5, 0.85, float(rng.uniform(-0.6, 0.6)), thick, -7.0, 7.0)
         sizes |= {(round(c.hx, 6), round(c.hy, 6)) for c in s.collision_rects()}
     assert len(sizes) <= 40
+
+
+def test_opening_clearance_carries_position_and_heading():
+    from giveway.sim.geometry import ROBOT_HALF, opening_clearance
+
+    def clear(x, y, yaw):
+        r, left = opening_clearance(np.array([x, y, yaw]), -0.425, 0.425, 0.15)
+        return float(r), float(left)
+
+    assert clear(0.0, 0.0, 0.0) == pytest.approx((0.035, 0.035))
+    assert clear(-0.8, 0.02, 0.0) == pytest.approx((0.055, 0.015))  # front 5 cm into the wall
+    assert clear(-0.86, 0.0, 0.0) == (np.inf, np.inf)  # not in the wall yet
+    yawed = 0.035 - (ROBOT_HALF[1] / np.cos(0.05) - ROBOT_HALF[1] + 0.15 * np.tan(0.05))
+    assert clear(0.0, 0.0, 0.05) == pytest.approx((yawed, yawed))
+    # exact against a dense sample of the footprint, on poses in and around the wall
+    rng = np.random.default_rng(0)
+    poses = np.stack(
+        [rng.uniform(-1.0, 1.0, 300), rng.uniform(-0.1, 0.1, 300), rng.uniform(-0.3, 0.3, 300)], 1
+    )
+    right, left = opening_clearance(poses, np.full(300, -0.425), np.full(300, 0.425), 0.15)
+    c = footprint_corners(poses)
+    f = np.linspace(0, 1, 4001)[:, None]
+    for k in range(300):
+        pts = np.concatenate([c[k, i] + f * (c[k, (i + 1) % 4] - c[k, i]) for i in range(4)])
+        ys = pts[np.abs(pts[:, 0]) <= 0.15, 1]
+        if ys.size == 0:
+            assert right[k] == np.inf and left[k] == np.inf
+        else:
+            assert right[k] == pytest.approx(ys.min() + 0.425, abs=1e-3)
+            assert left[k] == pytest.approx(0.425 - ys.max(), abs=1e-3)
