@@ -320,6 +320,7 @@ def test_opening_clearance_is_the_tightest_in_the_trajectory(quiet_env):
 
     env = quiet_env(num_envs=2, num_robots=1, gap_width=0.85, seed=0)
     trials = run_trials(env, ControllerPolicy(GapFollow(2, 1)), 2, record=True)
+    assert any(t.success for t in trials)  # a lone tracker passes the 0.85 m gap
     for t in trials:
         pose = t.trajectory["pose"][:, 0]
         right, left = opening_clearance(pose, -0.425, 0.425, 0.15)
