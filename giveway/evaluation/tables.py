@@ -49,20 +49,23 @@ def _num(x: float | None) -> str:
 
 
 def per_gap_table(result: dict[str, Any]) -> str:
-    """One method, one line per gap, every metric."""
+    """One method, one line per gap, every metric (a row from before the opening clearance
+    existed shows it as –)."""
     head = (
         "| gap (m) | trials | success % | RC | OC | timeouts | TTG leader (s) | "
-        "TTG follower (s) | follower delay (s) | min separation (m) |"
+        "TTG follower (s) | follower delay (s) | min separation (m) | opening clearance (cm) |"
     )
-    lines = [head, "|" + "---|" * 10]
+    lines = [head, "|" + "---|" * 11]
     for r in result["rows"]:
         sep = "–" if r["min_separation_mean"] is None else f"{r['min_separation_mean']:.2f}"
+        room = r.get("opening_clearance_median")
+        room = "–" if room is None else f"{100 * room:.1f}"
         lines.append(
             f"| {r['gap']:g} | {r['trials']} | {r['success']:.1f} | {r['robot_collisions']} | "
             f"{r['obstacle_collisions']} | {r['timeouts']} | "
             f"{_num(r['ttg_leader_mean'])} ± {_num(r['ttg_leader_std'])} | "
             f"{_num(r['ttg_follower_mean'])} ± {_num(r['ttg_follower_std'])} | "
-            f"{_num(r['follower_delay_mean'])} | {sep} |"
+            f"{_num(r['follower_delay_mean'])} | {sep} | {room} |"
         )
     return "\n".join(lines)
 

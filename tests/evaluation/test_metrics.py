@@ -53,6 +53,12 @@ def test_opening_clearance_is_the_median_of_the_clean_passes():
     for t, room in zip(trials, (0.01, 0.02, 0.03, 0.0), strict=True):
         t.opening_clearance = room
     assert summarise(0.85, trials)["opening_clearance_median"] == pytest.approx(0.02)
+    from giveway.evaluation.tables import per_gap_table
+
+    row = summarise(0.85, trials)
+    assert per_gap_table({"rows": [row]}).splitlines()[-1].endswith("| 2.0 |")  # in cm
+    row.pop("opening_clearance_median")  # a results file from before it existed
+    assert per_gap_table({"rows": [row]}).splitlines()[-1].endswith("| – |")
     never = trial()  # no robot entered a gap wall (the road): no value, and null in JSON
     assert summarise(1.5, [never])["opening_clearance_median"] is None
     assert never.as_dict()["opening_clearance"] is None
