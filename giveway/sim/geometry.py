@@ -208,10 +208,8 @@ def opening_clearance(
             t = (xb - a[..., 0]) / dx
             hit = (t >= 0) & (t <= 1) & (dx != 0)
             ys.append(np.where(hit, a[..., 1] + t * (b[..., 1] - a[..., 1]), np.nan))
-    y = np.concatenate(ys, axis=-1)  # [..., 12]
-    seen = ~np.isnan(y).all(-1)
-    y_min = np.where(seen, np.nanmin(np.where(seen[..., None], y, 0.0), -1), np.nan)
-    y_max = np.where(seen, np.nanmax(np.where(seen[..., None], y, 0.0), -1), np.nan)
-    right = np.where(seen, y_min - np.asarray(lo, dtype=float), np.inf)
-    left = np.where(seen, np.asarray(hi, dtype=float) - y_max, np.inf)
+    y = np.concatenate(ys, axis=-1)  # [..., 12]; NaN: not a point of the clipped footprint
+    missing = np.isnan(y)  # none in the slab: min +inf and max -inf, so both clearances +inf
+    right = np.where(missing, np.inf, y).min(-1) - np.asarray(lo, dtype=float)
+    left = np.asarray(hi, dtype=float) - np.where(missing, -np.inf, y).max(-1)
     return right, left
