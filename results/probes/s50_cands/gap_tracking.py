@@ -14,7 +14,7 @@ obstacle contact: which robot (the first or second through the gap), where (its 
 before x = 0, entering, or after, leaving) and its lateral error and yaw then.
 
 python results/probes/s50_cands/gap_tracking.py CHECKPOINT [trials=20] [x=-2.0,-1.2,-0.8]
-    [offsets=-0.1,-0.05,0,0.05,0.1]
+    [offsets=-0.1,-0.05,0,0.05,0.1] [tunnel_width=4.5]
 """
 
 from __future__ import annotations
@@ -79,13 +79,14 @@ def first_contact(trial, offset: float) -> tuple[int, str, float, float]:
     return order, "entering" if p[0] < 0 else "leaving", p[1] - offset, p[2]
 
 
-def main(path: str, trials: int, xs: list[float], offsets: list[float]) -> None:
+def main(path: str, trials: int, xs: list[float], offsets: list[float], width: float = 4.5) -> None:
     env0, reward = base_env()
+    env0 = replace(env0, tunnel_width=width)
     ev = EvaluationConfig(
         gaps=[0.85], trials=trials, seed=1, num_envs=min(20, trials), progress=False
     )
     pol = PolicyConfig(name="mappo", checkpoint=path)
-    print(f"{path}: {trials} trials a row, 0.85 m gap")
+    print(f"{path}: {trials} trials a row, 0.85 m gap, {width} m tunnel")
     cols = " | ".join(f"x = {v:g} m" for v in xs)
     print(
         "\nLateral error (cm: mean / |median| / |90th pct|) and |yaw| (degrees, median) at "
@@ -145,4 +146,5 @@ if __name__ == "__main__":
         int(kw.get("trials", 20)),
         [float(v) for v in kw.get("x", "-2.0,-1.2,-0.8").split(",")],
         [float(v) for v in kw.get("offsets", "-0.1,-0.05,0,0.05,0.1").split(",")],
+        float(kw.get("tunnel_width", 4.5)),
     )
