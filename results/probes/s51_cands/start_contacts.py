@@ -23,16 +23,20 @@ from giveway.config import EnvConfig, PolicyConfig, RewardConfig, structured
 from giveway.env import GiveWayEnv
 from giveway.evaluation.harness import run_trials
 from giveway.policies.registry import make_policy
-
-HALF_WIDTH = 0.39  # a robot's half width (m)
+from giveway.sim.geometry import ROBOT_HALF, footprint_corners
 
 
 def main(path: str, gap: float, trials: int, seed: int, tunnel_width: float, sampled: bool) -> None:
     with initialize_config_dir(str(Path("conf").resolve()), version_base="1.3"):
         cfg = compose("benchmark")
-    env = replace(structured(EnvConfig, cfg.env, "env"), tunnel_width=tunnel_width)
+    env = replace(
+        structured(EnvConfig, cfg.env, "env"),
+        tunnel_width=tunnel_width,
+        gap_width=gap,
+        num_envs=20,
+        privileged_info=True,
+    )
     reward = structured(RewardConfig, cfg.reward, "reward")
-    env = replace(env, gap_width=gap, num_envs=20, privileged_info=True)
     world = GiveWayEnv(config=env, reward=reward, seed=seed)
     pol = make_policy(PolicyConfig(name="mappo", checkpoint=path), world, seed=seed)
     tr = run_trials(world, pol, trials, record=True, deterministic=not sampled)
@@ -55,13 +59,12 @@ def main(path: str, gap: float, trials: int, seed: int, tunnel_width: float, sam
         i, r = np.argwhere(c)[0]
         p0 = t.trajectory["pose"][0, r]
         p = t.trajectory["pose"][i, r]
-        v, w = t.trajectory["action"][max(i - 1, 0), r]
-        # the footprint's lateral reach: half length |sin yaw| + half width |cos yaw|
-        reach = 0.7 * abs(np.sin(p[2])) + HALF_WIDTH * abs(np.cos(p[2]))
+        v, w = t.trajectory["action"][max(i - 1, 0), r]  # the step that led into contact
+        side = wall - np.abs(footprint_corners(p)[:, 1]).max()
         print(
             f"| {t.slot}/{t.index} | {t.trajectory['time'][i]:.1f} | {r} | {p0[1]:+.2f}, "
-            f"{wall - abs(p0[1]) - HALF_WIDTH:.2f} | {p[0]:+.2f}, {p[1]:+.2f} | "
-            f"{np.degrees(p[2]):+.0f} | {wall - abs(p[1]) - reach:+.2f} | {v:+.2f}, {w:+.2f} |"
+            f"{wall - abs(p0[1]) - ROBOT_HALF[1]:.2f} | {p[0]:+.2f}, {p[1]:+.2f} | "
+            f"{np.degrees(p[2]):+.0f} | {side:+.2f} | {v:+.2f}, {w:+.2f} |"
         )
 
 
