@@ -84,6 +84,10 @@ class EnvConfig:
     start_distance_spread: float = 0.0
     start_separation: list[float] = field(default_factory=lambda: [1.0, 3.0])
     heading_noise: float = 0.0
+    # training robustness: this share of episodes (nominal or randomised) pushes the row of
+    # starts against one side wall, drawn at random, with the 0.1 m spare (ours; the uniform
+    # draw puts ~5 % of starts within 2 cm of that; 0 keeps the SPEC's draw alone)
+    start_wall_fraction: float = 0.0
     goal_distance: float = 4.0
     goal_distance_spread: float = 0.0
     # training robustness: each episode draws the randomisation above (layout mix, spreads,

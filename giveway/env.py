@@ -210,6 +210,10 @@ class GiveWayEnv(EnvBase):
             raise ValueError(
                 f"env.randomised_fraction must be in [0, 1], got {cfg.randomised_fraction}"
             )
+        if not 0.0 <= cfg.start_wall_fraction <= 1.0:
+            raise ValueError(
+                f"env.start_wall_fraction must be in [0, 1], got {cfg.start_wall_fraction}"
+            )
         if not 0.0 <= n.episode_fraction <= 1.0:
             raise ValueError(
                 f"env.noise.episode_fraction must be in [0, 1], got {n.episode_fraction}"
@@ -464,6 +468,11 @@ class GiveWayEnv(EnvBase):
             self.gap[e] = (scene.gap_width, scene.gap_offset)
             self.wall[e] = scene.wall_thickness
             self.layout_index[e] = LAYOUTS.index(scene.layout)
+        wall_side = 0
+        if cfg.start_wall_fraction > 0.0:  # the noise stream, so starts stay those of the seed
+            u = self._noise_rng[e].random()
+            if u < cfg.start_wall_fraction:
+                wall_side = 1 if u < cfg.start_wall_fraction / 2 else -1
         poses, goals = draw_episode(
             rng,
             num_robots=self.num_robots,
@@ -473,6 +482,7 @@ class GiveWayEnv(EnvBase):
             heading_noise=cfg.heading_noise * scale,
             goal_distance=goal,
             goal_min_separation=cfg.goal_min_separation,
+            wall_side=wall_side,
         )
         self.prior.reset(e, rng, poses[:, 1])
         self.world.place_robots(e, poses)

@@ -530,6 +530,28 @@ NOISY = {
 }
 
 
+def test_start_wall_fraction_pushes_that_share_of_starts_against_a_side_wall():
+    """`env.start_wall_fraction`: that share of episodes starts with the outer robot 0.1 m from
+    one side wall (either side); 0 leaves the starts exactly those of the seed."""
+
+    def starts(fraction):
+        env = GiveWayEnv(num_envs=8, num_robots=2, seed=2, start_wall_fraction=fraction)
+        out = [env.reset()["agents", "info"]["pose"][..., 1].clone() for _ in range(4)]
+        env.close()
+        return torch.cat(out)  # [32 episodes, 2 robots]
+
+    reach = 2.25 - 0.1 - 0.39
+    base, hug, half = starts(0.0), starts(1.0), starts(0.5)
+    assert torch.equal(base, starts(0.0))  # the same seed, the same starts
+    left = torch.isclose(hug.max(1).values, torch.tensor(reach), atol=1e-5)
+    right = torch.isclose(hug.min(1).values, torch.tensor(-reach), atol=1e-5)
+    assert (left | right).all() and left.any() and right.any()
+    near = (half.abs() > reach - 1e-5).any(1)
+    assert 4 <= int(near.sum()) <= 28  # about half of 32
+    with pytest.raises(ValueError, match=r"env\.start_wall_fraction"):
+        GiveWayEnv(num_envs=1, start_wall_fraction=-0.1)
+
+
 def test_noise_episode_fraction_mixes_clean_and_noisy_episodes():
     def run(noise):
         env = GiveWayEnv(num_envs=8, num_robots=2, seed=3, config={"noise": noise})

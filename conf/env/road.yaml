@@ -21,6 +21,7 @@ start_distance: 4.0
 start_distance_spread: 0.0  # per episode: start distance uniform +-this (training robustness)
 start_separation: [1.0, 3.0]
 heading_noise: 0.0
+start_wall_fraction: 0.0  # per episode: the starts pushed against a side wall with this probability
 goal_distance: 4.0
 goal_distance_spread: 0.0   # per episode: goal distance uniform +-this (training robustness)
 randomised_fraction: 1.0  # the share of episodes drawn with the randomisation above (else nominal)

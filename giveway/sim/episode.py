@@ -45,9 +45,16 @@ def sample_episode(
     heading_noise: float,
     goal_distance: float,
     goal_min_separation: float,
+    wall_side: int = 0,
     max_tries: int = 100,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(start poses [R, 3], goals [R, 2]); goals cross the starts' lateral order."""
+    """(start poses [R, 3], goals [R, 2]); goals cross the starts' lateral order.
+
+    wall_side +1 / -1 pushes the row of starts against the left / right wall (WALL_SPARE
+    clearance), the rarest starts of the uniform draw; the same numbers are drawn either way.
+    """
+    if wall_side not in (-1, 0, 1):
+        raise ValueError(f"wall_side must be -1, 0 or 1, got {wall_side}")
     lo, hi = separation_bounds(separation, corridor_width, num_robots, heading_noise)
     half_w = corridor_width / 2
     half = ROBOT_HALF[1] * np.cos(heading_noise) + ROBOT_HALF[0] * np.sin(min(heading_noise, 1.57))
@@ -55,7 +62,10 @@ def sample_episode(
         gaps = rng.uniform(lo, hi, size=num_robots - 1)
         span = gaps.sum()
         free = 2 * (half_w - half - WALL_SPARE) - span
-        left = half_w - half - WALL_SPARE - rng.uniform(0.0, max(free, 0.0))
+        slack = rng.uniform(0.0, max(free, 0.0))
+        if wall_side:
+            slack = 0.0 if wall_side > 0 else max(free, 0.0)
+        left = half_w - half - WALL_SPARE - slack
         ys = left - np.concatenate([[0.0], np.cumsum(gaps)])  # left to right
         yaws = rng.uniform(-heading_noise, heading_noise, size=num_robots)
         poses = np.stack([np.full(num_robots, -start_distance), ys, yaws], axis=1)

@@ -52,3 +52,20 @@ def test_same_generator_seed_same_draws():
     a = sample_episode(np.random.default_rng(5), num_robots=2, **KW)
     b = sample_episode(np.random.default_rng(5), num_robots=2, **KW)
     assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+
+
+def test_wall_side_pushes_the_row_of_starts_against_one_wall():
+    """wall_side +1 / -1: the outer start sits WALL_SPARE from the left / right wall, the row's
+    spacing and the goals are those of the uniform draw (the same numbers drawn)."""
+    for seed in range(20):
+        free, goals_free = sample_episode(np.random.default_rng(seed), num_robots=2, **KW)
+        for side in (1, -1):
+            poses, goals = sample_episode(
+                np.random.default_rng(seed), num_robots=2, wall_side=side, **KW
+            )
+            outer = poses[:, 1].max() if side > 0 else -poses[:, 1].min()
+            assert outer + 0.39 == pytest.approx(2.25 - 0.1)
+            assert np.diff(poses[:, 1]) == pytest.approx(np.diff(free[:, 1]))
+            assert np.array_equal(goals, goals_free)
+    with pytest.raises(ValueError, match="wall_side"):
+        sample_episode(np.random.default_rng(0), num_robots=2, wall_side=2, **KW)
