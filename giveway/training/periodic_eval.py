@@ -22,14 +22,15 @@ from giveway.policies.learned import evaluated_actor
 
 def periodic_eval_env(env: EnvConfig, ev: EvalConfig) -> EnvConfig:
     """The training env's layout at the target gap, as the nominal task: no sensor noise and
-    none of the training's randomisation (spreads, layout mix, heading noise), so curves from
-    runs with and without it stay comparable."""
+    none of the training's randomisation (spreads, layout mix, heading noise, wall starts), so
+    curves from runs with and without it stay comparable."""
     return replace(
         env,
         num_envs=ev.num_envs,
         gap_width=ev.gap_width,
         **dict.fromkeys(SPREAD_FIELDS, 0.0),
         heading_noise=0.0,
+        start_wall_fraction=0.0,
         layout_mix=[],
         randomised_gap_width=[],
         privileged_info=True,  # the outcome counting reads it; the actor never does

@@ -291,6 +291,7 @@ def test_the_periodic_evaluation_is_the_nominal_task():
         start_distance_spread=1.0,
         goal_distance_spread=1.0,
         heading_noise=0.25,
+        start_wall_fraction=0.2,
         layout_mix=["tunnel", "road"],
         corridor_width_spread=0.5,
         wall_thickness_spread=0.2,
