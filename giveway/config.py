@@ -51,6 +51,15 @@ SPREAD_FIELDS = (
     "corridor_width_spread",
     "wall_thickness_spread",
 )
+# every EnvConfig field that draws training randomisation per episode: the periodic evaluation
+# puts each back to its default (off), so a new field listed here cannot leak into it
+RANDOMISATION_FIELDS = (
+    *SPREAD_FIELDS,
+    "heading_noise",
+    "start_wall_fraction",
+    "layout_mix",
+    "randomised_gap_width",
+)
 
 
 @dataclass

@@ -8,7 +8,7 @@ from __future__ import annotations
 import torch
 
 from giveway.config import (
-    SPREAD_FIELDS,
+    RANDOMISATION_FIELDS,
     EnvConfig,
     EvalConfig,
     NoiseConfig,
@@ -24,15 +24,12 @@ def periodic_eval_env(env: EnvConfig, ev: EvalConfig) -> EnvConfig:
     """The training env's layout at the target gap, as the nominal task: no sensor noise and
     none of the training's randomisation (spreads, layout mix, heading noise, wall starts), so
     curves from runs with and without it stay comparable."""
+    off = EnvConfig()
     return replace(
         env,
         num_envs=ev.num_envs,
         gap_width=ev.gap_width,
-        **dict.fromkeys(SPREAD_FIELDS, 0.0),
-        heading_noise=0.0,
-        start_wall_fraction=0.0,
-        layout_mix=[],
-        randomised_gap_width=[],
+        **{name: getattr(off, name) for name in RANDOMISATION_FIELDS},
         privileged_info=True,  # the outcome counting reads it; the actor never does
         noise=NoiseConfig(name="none", dropout=0.0),
     )
