@@ -28,7 +28,7 @@ from torchrl.data import Bounded, Composite, Unbounded
 from torchrl.envs import EnvBase
 
 from giveway.config import SPREAD_FIELDS, EnvConfig, RewardConfig, replace, structured
-from giveway.policies.prior import PRIORITIES, PriorController
+from giveway.policies.prior import PRIORITIES, PriorController, swing_clearance
 from giveway.sim.episode import sample_episode as draw_episode
 from giveway.sim.episode import separation_bounds
 from giveway.sim.geometry import LAYOUTS, ROBOT_HALF, Scene
@@ -305,6 +305,7 @@ class GiveWayEnv(EnvBase):
         self.false_positive = np.zeros(n)
         self.gap = np.zeros((n, 2), dtype=np.float32)  # width, offset of each slot's scene
         self.wall = np.zeros(n, dtype=np.float32)  # the gap wall's thickness, each slot's scene
+        self.corridor = np.zeros(n, dtype=np.float32)  # side wall to side wall, each slot's
         self.layout_index = np.zeros(n, dtype=np.int64)  # LAYOUTS index of each slot's scene
         # the randomisation share each slot's episode was drawn at: the `randomisation` slot
         # parameter at reset, or -1 where `env.randomised_fraction` kept it nominal
@@ -329,6 +330,7 @@ class GiveWayEnv(EnvBase):
         info = Composite(
             gap_width=Unbounded((n, 1)),
             gap_offset=Unbounded((n, 1)),
+            corridor_width=Unbounded((n, 1)),  # between the side walls, y = +-width / 2
             wall_thickness=Unbounded((n, 1)),  # the gap wall's (x = +-thickness / 2)
             # the `randomisation` slot parameter this episode was drawn at (an episode outside
             # env.randomised_fraction drew none of it): the randomisation curriculum's record
@@ -467,6 +469,7 @@ class GiveWayEnv(EnvBase):
             self.scenes[e] = scene
             self.gap[e] = (scene.gap_width, scene.gap_offset)
             self.wall[e] = scene.wall_thickness
+            self.corridor[e] = scene.corridor_width
             self.layout_index[e] = LAYOUTS.index(scene.layout)
         wall_side = 0
         if cfg.start_wall_fraction > 0.0:  # the noise stream, so starts stay those of the seed
@@ -484,7 +487,8 @@ class GiveWayEnv(EnvBase):
             goal_min_separation=cfg.goal_min_separation,
             wall_side=wall_side,
         )
-        self.prior.reset(e, rng, poses[:, 1])
+        clearance = swing_clearance(poses, scene.gap_offset, scene.corridor_width)
+        self.prior.reset(e, rng, poses[:, 1], clearance)
         self.world.place_robots(e, poses)
         self.goal[e] = goals
         self.prev_pose[e] = poses
@@ -695,6 +699,7 @@ class GiveWayEnv(EnvBase):
             "info": {
                 "gap_width": t(self.gap[:, 0:1].copy()),
                 "gap_offset": t(self.gap[:, 1:2].copy()),
+                "corridor_width": t(self.corridor[:, None].copy()),
                 "wall_thickness": t(self.wall[:, None].copy()),
                 "randomisation": t(self.share[:, None].copy()),
                 "layout": t(self.layout_index[:, None].copy()),
@@ -748,7 +753,9 @@ class GiveWayEnv(EnvBase):
         self._reset_world(slot)
         self.world.place_robots(slot, poses)
         self.prev_pose[slot] = poses
-        self.prior.reset(slot, self._episode_rng[slot], poses[:, 1])  # its priority: these starts
+        scene = self.scenes[slot]  # the prior's priority and first arcs: these starts
+        clearance = swing_clearance(poses, scene.gap_offset, scene.corridor_width)
+        self.prior.reset(slot, self._episode_rng[slot], poses[:, 1], clearance)
         if goals is not None:
             self.goal[slot] = np.asarray(goals, dtype=np.float64).reshape(self.num_robots, 2)
         self._observe(np.array([slot]), reset=True)

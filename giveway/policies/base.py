@@ -45,6 +45,7 @@ class RobotView:
     gap: np.ndarray  # [E, 2] width, lateral offset of the gap (at x = 0)
     time: np.ndarray  # [E] seconds since each episode began
     dt: float
+    corridor_width: np.ndarray | None = None  # [E] between the side walls (y = +-width / 2)
 
     @property
     def num_envs(self) -> int:
@@ -116,6 +117,7 @@ def view_from(td: TensorDictBase, dt: float) -> RobotView:
         gap=torch.cat([td["info", "gap_width"], td["info", "gap_offset"]], -1).numpy(),
         time=td["info", "time"].numpy()[:, 0].astype(np.float64),
         dt=dt,
+        corridor_width=td["info", "corridor_width"].numpy()[:, 0].astype(np.float64),
     )
 
 

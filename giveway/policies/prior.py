@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from giveway.policies.base import Controller, RobotView
+from giveway.policies.base import ROBOT_LENGTH, ROBOT_WIDTH, Controller, RobotView
 
 V_MAX = 0.75
 W_MAX = 0.75
@@ -26,9 +26,37 @@ LOOKAHEAD = 1.0  # m; 1.2 left a robot 5-15 cm off the line at the wall: 70 % th
 # `right_first` (the robot further right goes first, the others yield in order): a rule a
 # robot can see from its own map and goal, where the random choice is invisible to it.
 PRIORITIES = ("random", "right_first")
-MIN_RADIUS = 1.5  # m, the tightest arc while x < ARC_UNTIL
+MIN_RADIUS = 1.5  # m, the tightest arc while x < ARC_UNTIL (a start with room to swing)
+MAX_RADIUS = 5.0  # m, the widest: a start with (almost) no room beside it
+SWING_MARGIN = 0.02  # m of the measured clearance the arc keeps in hand
 ARC_UNTIL = -3.0  # m
 GO, YIELD, WAIT = 0, 1, 2
+
+
+def swing_clearance(pose: np.ndarray, gap_offset: float, corridor_width: float) -> np.ndarray:
+    """Room [R] between each robot's body and the side wall its tail swings towards, from
+    start poses [R, 3]: it turns towards the gap's centre line, so the tail swings away
+    from it (a robot on the line swings towards the nearer wall)."""
+    y, yaw = pose[:, 1], pose[:, 2]
+    side = np.where(y >= gap_offset, 1.0, -1.0)
+    side = np.where(np.isclose(y, gap_offset), np.where(y >= 0, 1.0, -1.0), side)
+    half = ROBOT_LENGTH / 2 * np.abs(np.sin(yaw)) + ROBOT_WIDTH / 2 * np.abs(np.cos(yaw))
+    return corridor_width / 2 - side * y - half
+
+
+def arc_radius(clearance: np.ndarray) -> np.ndarray:
+    """The tightest first-arc radius [R] whose tail swing stays inside `clearance` [R] less
+    SWING_MARGIN, within [MIN_RADIUS, MAX_RADIUS].
+
+    Turning at radius r about a point level with its centre, the outer rear corner moves out
+    to sqrt((r + W/2)^2 + (L/2)^2), sqrt(...) - (r + W/2) past the robot's side: 0.13 m at
+    1.5 m, more than the 0.1 m a start against a side wall has. Solving for a swing c gives
+    r = ((L/2)^2 - c^2) / (2c) - W/2."""
+    c = np.asarray(clearance, dtype=np.float64) - SWING_MARGIN
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = ((ROBOT_LENGTH / 2) ** 2 - c**2) / (2 * c) - ROBOT_WIDTH / 2
+    r = np.where(c > 0, r, MAX_RADIUS)
+    return np.clip(r, MIN_RADIUS, MAX_RADIUS)
 
 
 class PriorController:
@@ -51,10 +79,20 @@ class PriorController:
         self.mode = np.zeros((num_envs, num_robots), dtype=np.int64)
         self.timer = np.zeros((num_envs, num_robots))
         self.priority = np.zeros((num_envs, num_robots))
+        self.radius = np.full((num_envs, num_robots), MIN_RADIUS)  # each robot's first arc
 
-    def reset(self, env: int, rng: np.random.Generator, start_y: np.ndarray | None = None) -> None:
+    def reset(
+        self,
+        env: int,
+        rng: np.random.Generator,
+        start_y: np.ndarray | None = None,
+        clearance: np.ndarray | None = None,
+    ) -> None:
         """Start env `env`'s episode: fresh stages and a give-way priority, random or (rule
-        `right_first`) from the robots' lateral starts `start_y` [R]."""
+        `right_first`) from the robots' lateral starts `start_y` [R]; with `clearance` [R]
+        (`swing_clearance` of the starts), first arcs wide enough to keep the tail off the
+        side wall, else MIN_RADIUS."""
+        self.radius[env] = MIN_RADIUS if clearance is None else arc_radius(clearance)
         self.stage[env] = 0
         self.mode[env] = GO
         self.timer[env] = 0.0
@@ -88,9 +126,10 @@ class PriorController:
         v = np.where(np.abs(err) > 1.2, 0.0, v)  # turn on the spot only when far off heading
         # leaving the start, arcs of radius >= MIN_RADIUS: a sharper turn from beside a side
         # wall swings the tail into it, and from side by side into the other robot (limited
-        # to the first metre or so: later, it would leave the robot misaligned at the gap)
+        # to the first metre or so: later, it would leave the robot misaligned at the gap);
+        # wider where the start leaves less room beside it (`arc_radius`)
         arc = (self.stage == 0) & (v > 0) & (x < ARC_UNTIL)
-        w = np.where(arc, np.clip(w, -v / MIN_RADIUS, v / MIN_RADIUS), w)
+        w = np.where(arc, np.clip(w, -v / self.radius, v / self.radius), w)
         near_goal = (self.stage == 2) & (np.hypot(dx, dy) < 1.0)
         near_wall = np.abs(x) < WAYPOINT_OFFSET  # slow through the gap
         v = np.where(near_goal | near_wall, np.minimum(v, 0.4), v)
@@ -149,6 +188,9 @@ class Prior(Controller):
 
     def act(self, view: RobotView) -> np.ndarray:
         for e, rng in self._starting.items():
-            self.inner.reset(e, rng, view.pose[e, :, 1])
+            clearance = None
+            if view.corridor_width is not None:
+                clearance = swing_clearance(view.pose[e], view.gap[e, 1], view.corridor_width[e])
+            self.inner.reset(e, rng, view.pose[e, :, 1], clearance)
         self._starting.clear()
         return self.inner.act(view.pose, view.goal, view.gap, view.reached)

@@ -56,3 +56,35 @@ def test_right_first_priority_lets_the_right_robot_go():
         PriorController(1, 2, priority="right_first").reset(0, np.random.default_rng(0))
     with pytest.raises(ValueError, match="unknown rule"):
         PriorController(1, 2, priority="left_first")
+
+
+def test_first_arc_widens_only_where_the_tail_would_reach_the_wall():
+    import numpy as np
+
+    from giveway.policies.prior import MAX_RADIUS, MIN_RADIUS, arc_radius, swing_clearance
+
+    # robots 0.1 m (the SPEC's spare) and 0.6 m from the left wall of a 3 m corridor, both
+    # left of the centre line: each swings its tail towards the left wall
+    pose = np.array([[-5.0, 1.5 - 0.39 - 0.1, 0.0], [-5.0, 0.51, 0.0]])
+    clearance = swing_clearance(pose, gap_offset=0.0, corridor_width=3.0)
+    assert clearance == pytest.approx([0.1, 0.6])
+    radius = arc_radius(clearance)
+    assert radius[1] == MIN_RADIUS and MIN_RADIUS < radius[0] < MAX_RADIUS
+    # the widened arc's outer rear corner stays inside the room: sqrt((r + W/2)^2 + (L/2)^2)
+    reach = np.hypot(radius[0] + 0.39, 0.7) - (radius[0] + 0.39)
+    assert reach < 0.1 and np.hypot(MIN_RADIUS + 0.39, 0.7) - (MIN_RADIUS + 0.39) > 0.1
+    # right of the line the tail swings right; no room at all takes the widest arc
+    right = swing_clearance(np.array([[-5.0, -1.0, 0.0]]), 0.0, 3.0)
+    assert right == pytest.approx([0.11]) and arc_radius(np.array([-0.1]))[0] == MAX_RADIUS
+
+
+def test_prior_leaves_a_start_against_the_side_wall_without_touching_it():
+    env = GiveWayEnv(
+        config=EnvConfig(start_wall_fraction=1.0, privileged_info=True),
+        num_envs=4,
+        gap_width=1.5,
+        seed=1,
+    )
+    env.set_slot_params(bootstrap_weight=1.0)
+    out = run_episodes(env, zero(env), 8)
+    assert out.obstacle_collisions == 0 and out.success >= 75.0
