@@ -36,10 +36,9 @@ GO, YIELD, WAIT = 0, 1, 2
 def swing_clearance(pose: np.ndarray, gap_offset: float, corridor_width: float) -> np.ndarray:
     """Room [R] between each robot's body and the side wall its tail swings towards, from
     start poses [R, 3]: it turns towards the gap's centre line, so the tail swings away
-    from it (a robot on the line swings towards the nearer wall)."""
+    from it (a robot on the line does not turn: either side will do)."""
     y, yaw = pose[:, 1], pose[:, 2]
     side = np.where(y >= gap_offset, 1.0, -1.0)
-    side = np.where(np.isclose(y, gap_offset), np.where(y >= 0, 1.0, -1.0), side)
     half = ROBOT_LENGTH / 2 * np.abs(np.sin(yaw)) + ROBOT_WIDTH / 2 * np.abs(np.cos(yaw))
     return corridor_width / 2 - side * y - half
 
