@@ -38,6 +38,7 @@ ROAD_EDGE = (165, 165, 165)  # the road's verge: lighter than walls, it is driva
 CONTACT = (214, 39, 40)
 SIDE = 0.3  # side / end wall thickness, as `Scene.rects` draws them
 BEHAVIOUR_MARKERS = ("*", "D", "P", "X", "^", "s", "v", "p")
+GROUP_RADIUS = 0.5  # m: a behaviour repeated within this of its first label shares it
 
 
 class Behaviour(Protocol):
@@ -303,10 +304,14 @@ def _footprint(
 def _draw_behaviours(
     ax: Axes, time: np.ndarray, pose: np.ndarray, behaviours: list[Any]
 ) -> list[Any]:
-    """Mark and label each behaviour where it starts; labels near each other step upwards
-    so they stay legible. Returns legend handles, one per behaviour name."""
+    """Mark each behaviour where it starts and label it; a behaviour that repeats (the same
+    name, robot and other robot, starting within GROUP_RADIUS of its first label) joins that
+    label as "xN @ first-last s" instead of stacking one more (a deadlock's close calls, every
+    second for 40 s, would run off the figure). Labels near each other step upwards so they
+    stay legible. Returns legend handles, one per behaviour name."""
     markers: dict[str, str] = {}
     placed: list[np.ndarray] = []
+    groups: list[tuple[tuple[Any, ...], np.ndarray, list[Any], Any]] = []  # key, xy, members, text
     for b in sorted(behaviours, key=lambda b: (b.start, b.robot)):
         mk = markers.setdefault(b.name, BEHAVIOUR_MARKERS[len(markers) % len(BEHAVIOUR_MARKERS)])
         i, k = int(b.robot), _frame_at(time, float(b.start))
@@ -328,9 +333,19 @@ def _draw_behaviours(
         ax.plot(
             *xy, marker=mk, ms=9, mfc=robot_colour(i) / 255, mec="k", mew=0.8, ls="none", zorder=8
         )
+        key = (b.name, i, None if other is None else int(other))
+        group = next(
+            (g for g in groups if g[0] == key and np.hypot(*(xy - g[1])) < GROUP_RADIUS), None
+        )
+        if group is not None:
+            members, text = group[2], group[3]
+            members.append(b)
+            first, last = float(members[0].start), float(b.start)
+            text.set_text(_label(b) + f" ×{len(members)} @ {first:.1f}–{last:.1f} s")
+            continue
         near = sum(float(np.hypot(*(xy - p))) < 1.2 for p in placed)
         placed.append(xy)
-        ax.annotate(
+        text = ax.annotate(
             _label(b) + f" @ {float(b.start):.1f} s",
             xy,
             xytext=(7, 7 + 11 * near),
@@ -339,6 +354,7 @@ def _draw_behaviours(
             zorder=9,
             bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "0.6", "alpha": 0.85},
         )
+        groups.append((key, xy, [b], text))
     return [
         Line2D([], [], ls="none", marker=m, mfc="0.8", mec="k", ms=8, label=n)
         for n, m in markers.items()

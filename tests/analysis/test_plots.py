@@ -139,3 +139,14 @@ def test_gallery_index(tmp_path):
     assert "![RR gap 1.5](png/rr%201.5.png)" in text
     assert "(gif/rr_1.5.gif)" in text and text.count(".gif") == 1
     assert "give-way by R0 at 2.0 s" in text and "- close call R0/R1" in text
+
+
+def test_repeated_behaviours_share_one_label(tunnel, tmp_path):
+    traj, scene = tunnel
+    # the same close call every 0.1 s (the robot moves under 0.5 m meanwhile): one
+    # label with its count and time span, not one box stacked on another per repeat
+    repeats = [Label("close call", 1, t, t, 0) for t in (0.0, 0.1, 0.2, 0.3)]
+    fig = plot_episode(traj, scene, [*repeats, LABELS[0]], path=tmp_path / "rep.png")
+    labels = [t for t in _texts(fig) if "close call" in t and "@" in t]  # not the legend's
+    assert labels == ["R1 close call (with R0) ×4 @ 0.0–0.3 s"]
+    assert any("give-way" in t for t in _texts(fig))
