@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from giveway.policies.base import ROBOT_LENGTH, ROBOT_WIDTH, Controller, RobotView
+from giveway.sim.geometry import footprint_corners
 
 V_MAX = 0.75
 W_MAX = 0.75
@@ -37,10 +38,9 @@ def swing_clearance(pose: np.ndarray, gap_offset: float, corridor_width: float) 
     """Room [R] between each robot's body and the side wall its tail swings towards, from
     start poses [R, 3]: it turns towards the gap's centre line, so the tail swings away
     from it (a robot on the line does not turn: either side will do)."""
-    y, yaw = pose[:, 1], pose[:, 2]
-    side = np.where(y >= gap_offset, 1.0, -1.0)
-    half = ROBOT_LENGTH / 2 * np.abs(np.sin(yaw)) + ROBOT_WIDTH / 2 * np.abs(np.cos(yaw))
-    return corridor_width / 2 - side * y - half
+    side = np.where(pose[:, 1] >= gap_offset, 1.0, -1.0)
+    reach = (side[:, None] * footprint_corners(pose)[..., 1]).max(-1)  # furthest corner
+    return corridor_width / 2 - reach
 
 
 def arc_radius(clearance: np.ndarray) -> np.ndarray:
@@ -51,10 +51,8 @@ def arc_radius(clearance: np.ndarray) -> np.ndarray:
     to sqrt((r + W/2)^2 + (L/2)^2), sqrt(...) - (r + W/2) past the robot's side: 0.13 m at
     1.5 m, more than the 0.1 m a start against a side wall has. Solving for a swing c gives
     r = ((L/2)^2 - c^2) / (2c) - W/2."""
-    c = np.asarray(clearance, dtype=np.float64) - SWING_MARGIN
-    with np.errstate(divide="ignore", invalid="ignore"):
-        r = ((ROBOT_LENGTH / 2) ** 2 - c**2) / (2 * c) - ROBOT_WIDTH / 2
-    r = np.where(c > 0, r, MAX_RADIUS)
+    c = np.maximum(np.asarray(clearance, dtype=np.float64) - SWING_MARGIN, 1e-6)  # no room: widest
+    r = ((ROBOT_LENGTH / 2) ** 2 - c**2) / (2 * c) - ROBOT_WIDTH / 2
     return np.clip(r, MIN_RADIUS, MAX_RADIUS)
 
 
